@@ -1,0 +1,98 @@
+cmake_minimum_required(VERSION 3.16)
+project(nuc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(NUC_BUILD_TESTS "Build the test suite" ON)
+option(NUC_BUILD_CLI "Build the nuc command-line tool" ON)
+option(NUC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+
+if(NUC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+
+# The library: nuc_c.cpp is the one translation unit holding the implementation.
+set(NUC_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/nuc.hpp ${CMAKE_CURRENT_SOURCE_DIR}/nuc_c.h)
+foreach(kind static shared)
+  if(kind STREQUAL static)
+    add_library(nuc_${kind} STATIC nuc_c.cpp)
+  else()
+    add_library(nuc_${kind} SHARED nuc_c.cpp)
+    set_target_properties(nuc_${kind} PROPERTIES
+      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+    target_compile_definitions(nuc_${kind} PRIVATE NUC_BUILDING_SHARED)
+  endif()
+  set_target_properties(nuc_${kind} PROPERTIES OUTPUT_NAME nuc POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(nuc_${kind} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_include_directories(nuc_${kind} SYSTEM PUBLIC $<BUILD_INTERFACE:${NANOFLANN_INCLUDE_DIR}>)
+  target_link_libraries(nuc_${kind} PUBLIC Eigen3::Eigen)
+  target_compile_options(nuc_${kind} PRIVATE -Wall -Wextra)
+endforeach()
+add_library(nuc::nuc ALIAS nuc_static)
+
+if(NUC_BUILD_CLI)
+  file(GLOB NUC_CLI_SOURCES CONFIGURE_DEPENDS examples/cli/*.cpp)
+  add_executable(nuc_cli ${NUC_CLI_SOURCES})
+  set_target_properties(nuc_cli PROPERTIES OUTPUT_NAME nuc)
+  target_link_libraries(nuc_cli PRIVATE nuc_static)
+  target_compile_options(nuc_cli PRIVATE -Wall -Wextra)
+endif()
+
+if(NUC_BUILD_TESTS)
+  enable_testing()
+  find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
+  file(GLOB NUC_TEST_SOURCES CONFIGURE_DEPENDS tests/test_*.cpp)
+  add_executable(nuc_tests tests/main.cpp ${NUC_TEST_SOURCES})
+  target_include_directories(nuc_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
+  target_link_libraries(nuc_tests PRIVATE nuc_static)
+  target_compile_definitions(nuc_tests PRIVATE NUC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(nuc_tests PRIVATE -Wall -Wextra)
+  add_test(NAME unit COMMAND nuc_tests)
+
+  # The C ABI from plain C99, strict.
+  add_executable(nuc_c_api_test tests/c_api.c)
+  set_target_properties(nuc_c_api_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+  target_compile_options(nuc_c_api_test PRIVATE -Wall -Wextra -Werror -pedantic)
+  target_link_libraries(nuc_c_api_test PRIVATE nuc_static)
+  set_target_properties(nuc_c_api_test PROPERTIES LINKER_LANGUAGE CXX)
+  target_compile_definitions(nuc_c_api_test PRIVATE NUC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_test(NAME c_api COMMAND nuc_c_api_test)
+
+  if(NUC_BUILD_CLI)
+    add_test(NAME cli COMMAND ${CMAKE_COMMAND} -DNUC=$<TARGET_FILE:nuc_cli>
+             -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_test
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_test.cmake)
+  endif()
+endif()
+
+# Install: headers, libraries, CMake package (find_package(nuc) -> nuc::nuc), pkg-config.
+install(FILES ${NUC_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS nuc_static nuc_shared EXPORT nucTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(NUC_BUILD_CLI)
+  install(TARGETS nuc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(EXPORT nucTargets NAMESPACE nuc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nuc)
+include(CMakePackageConfigHelpers)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/nucConfig.cmake
+"include(CMakeFindDependencyMacro)\nfind_dependency(Eigen3 3.3 NO_MODULE)\n\
+include(\${CMAKE_CURRENT_LIST_DIR}/nucTargets.cmake)\n\
+if(NOT TARGET nuc::nuc)\n  add_library(nuc::nuc INTERFACE IMPORTED)\n  set_target_properties(nuc::nuc PROPERTIES INTERFACE_LINK_LIBRARIES nuc::nuc_static)\nendif()\n")
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/nucConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/nucConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/nucConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nuc)
+configure_file(nuc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/nuc.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/nuc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

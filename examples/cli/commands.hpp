@@ -1,0 +1,28 @@
+// The nuc command-line tool: one function per subcommand, listed once here.
+// Add a command: one X(...) line below and a cmd_<name>.cpp defining it.
+#pragma once
+#include "nuc.hpp"
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#define NUC_CLI_COMMANDS(X)                                                        \
+  X(info, "print vertices, faces, components, boundary loops, genus, problems")   \
+  X(skeleton, "coverage skeleton of a mesh -> CSV of waypoints")
+
+namespace cli {
+using Args = std::vector<std::string>;
+#define NUC_CLI_DECLARE(name, help) int cmd_##name(const Args& args);
+NUC_CLI_COMMANDS(NUC_CLI_DECLARE)
+#undef NUC_CLI_DECLARE
+
+/// Prints "nuc CMD: message" on stderr and returns the exit code 2 (bad usage) or 1.
+int fail(const char* cmd, const std::string& msg, int code = 1);
+/// True if args contains -h or --help.
+bool wants_help(const Args& args);
+/// Parses a double / integer option value; on failure prints an error and returns false.
+bool parse_double(const char* cmd, const std::string& opt, const std::string& s, double& out);
+/// Reads a mesh file, or tessellates a built-in surface name at `edge` (mesh units).
+nuc::Status load_mesh_or_surface(const std::string& name, double edge, nuc::Mesh& out);
+bool parse_u64(const char* cmd, const std::string& opt, const std::string& s, uint64_t& out);
+}  // namespace cli

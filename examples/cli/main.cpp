@@ -1,0 +1,63 @@
+// nuc — command-line front end of the library. Everything here is presentation:
+// argument parsing and files. The planning itself is one library call per command.
+#include "commands.hpp"
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+namespace cli {
+int fail(const char* cmd, const std::string& msg, int code) {
+  std::fprintf(stderr, "nuc %s: %s\n", cmd, msg.c_str());
+  return code;
+}
+bool wants_help(const Args& args) {
+  for (const auto& a : args) if (a == "-h" || a == "--help") return true;
+  return false;
+}
+bool parse_double(const char* cmd, const std::string& opt, const std::string& s, double& out) {
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(out)) {
+    fail(cmd, "option " + opt + " expects a finite number, got '" + s + "'", 2);
+    return false;
+  }
+  return true;
+}
+bool parse_u64(const char* cmd, const std::string& opt, const std::string& s, uint64_t& out) {
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtoull(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || errno == ERANGE || s[0] == '-') {
+    fail(cmd, "option " + opt + " expects a non-negative integer, got '" + s + "'", 2);
+    return false;
+  }
+  return true;
+}
+nuc::Status load_mesh_or_surface(const std::string& name, double edge, nuc::Mesh& out) {
+  (void)edge;
+  return nuc::read_mesh(name, out);
+}
+}  // namespace cli
+
+static void usage(FILE* f) {
+  std::fprintf(f, "nuc %s — non-revisiting uniform coverage paths on curved surfaces\n\n"
+                  "usage: nuc COMMAND [ARGS...]   (nuc COMMAND --help for each)\n\ncommands:\n",
+               NUC_VERSION_STRING);
+#define NUC_CLI_USAGE(name, help) std::fprintf(f, "  %-10s %s\n", #name, help);
+  NUC_CLI_COMMANDS(NUC_CLI_USAGE)
+#undef NUC_CLI_USAGE
+}
+
+int main(int argc, char** argv) {
+  if (argc < 2) { usage(stderr); return 2; }
+  const std::string cmd = argv[1];
+  if (cmd == "-h" || cmd == "--help" || cmd == "help") { usage(stdout); return 0; }
+  if (cmd == "--version") { std::printf("nuc %s\n", NUC_VERSION_STRING); return 0; }
+  cli::Args args(argv + 2, argv + argc);
+#define NUC_CLI_DISPATCH(name, help) if (cmd == #name) return cli::cmd_##name(args);
+  NUC_CLI_COMMANDS(NUC_CLI_DISPATCH)
+#undef NUC_CLI_DISPATCH
+  std::fprintf(stderr, "nuc: unknown command '%s' (nuc --help lists them)\n", cmd.c_str());
+  return 2;
+}

@@ -1,0 +1,340 @@
+// nuc_c.cpp — the one translation unit that compiles nuc for C and FFI users, and the
+// C ABI over it. No logic of its own: argument checks, copies, and a guard around every
+// entry point so that no exception (nanoflann throws; allocation can fail) crosses into C.
+#define NUC_IMPLEMENTATION
+#include "nuc.hpp"
+#include "nuc_c.h"
+
+#include <new>
+
+static_assert(NUC_VERSION_NUMBER == (NUC_VERSION_MAJOR * 10000 + NUC_VERSION_MINOR * 100 + NUC_VERSION_PATCH),
+              "nuc.hpp and nuc_c.h disagree on the version");
+
+struct nuc_mesh {
+  nuc::Mesh mesh;
+  std::string last_error;
+  std::string report;
+};
+struct nuc_path {
+  nuc::Path path;
+  std::string last_error;
+};
+
+namespace {
+
+nuc_status to_c(nuc::Code c) { return static_cast<nuc_status>(static_cast<int>(c)); }
+
+// Records st on the handle's message slot and returns its code.
+nuc_status record(std::string* slot, const nuc::Status& st) {
+  if (slot) *slot = st.ok() ? std::string() : st.message;
+  return to_c(st.code);
+}
+
+// Runs f, mapping any escaping exception to a status (and a message when we have a slot).
+template <class F>
+nuc_status guard(std::string* slot, F&& f) noexcept {
+  try {
+    return f();
+  } catch (const std::bad_alloc&) {
+    if (slot) try { *slot = "out of memory"; } catch (...) {}
+    return NUC_ERROR_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    if (slot) try { *slot = std::string("internal error: ") + e.what(); } catch (...) {}
+    return NUC_ERROR_INTERNAL;
+  } catch (...) {
+    if (slot) try { *slot = "internal error"; } catch (...) {}
+    return NUC_ERROR_INTERNAL;
+  }
+}
+
+// Copies n elements to a caller buffer following the size-query convention.
+template <class T>
+nuc_status copy_out(const T* src, size_t n, T* out, size_t capacity, size_t* count) {
+  if (!count) return NUC_ERROR_NULL_POINTER;
+  *count = n;
+  if (n == 0) return NUC_OK;
+  if (!out || capacity < n) return NUC_ERROR_BUFFER_TOO_SMALL;
+  std::copy(src, src + n, out);
+  return NUC_OK;
+}
+
+bool build_mesh(const double* xyz, size_t nv, const int32_t* idx, size_t nf, const int32_t* sizes, int32_t fixed,
+                nuc::Mesh& m, std::string& err) {
+  if (nv > size_t(std::numeric_limits<int32_t>::max()) || nf > size_t(std::numeric_limits<int32_t>::max())) {
+    err = "too many vertices or faces (limit 2^31 - 1)";
+    return false;
+  }
+  if ((nv > 0 && !xyz) || (nf > 0 && !idx)) { err = "null array with a non-zero count"; return false; }
+  size_t total = 0;
+  for (size_t f = 0; f < nf; ++f) {
+    const int32_t n = sizes ? sizes[f] : fixed;
+    if (n < 3) {
+      err = "face " + std::to_string(f) + " has " + std::to_string(n) + " corners (needs 3 or more)";
+      return false;
+    }
+    total += size_t(n);
+    if (total > size_t(std::numeric_limits<int32_t>::max())) { err = "too many face corners (limit 2^31 - 1)"; return false; }
+  }
+  m = nuc::Mesh::from_arrays(xyz, nv, idx, nf, sizes, fixed);
+  return true;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* nuc_status_string(nuc_status s) {
+  if (s == NUC_ERROR_NULL_POINTER) return "null pointer";
+  if (int(s) < 0 || int(s) > 10) return "unknown status";
+  return nuc::code_name(static_cast<nuc::Code>(int(s)));
+}
+uint32_t nuc_version_number(void) { return NUC_VERSION_NUMBER; }
+const char* nuc_version(void) { return NUC_VERSION_STRING; }
+
+// ---- mesh ----------------------------------------------------------------------
+nuc_status nuc_mesh_create(nuc_mesh** out) {
+  if (!out) return NUC_ERROR_NULL_POINTER;
+  *out = nullptr;
+  return guard(nullptr, [&] { *out = new nuc_mesh(); return NUC_OK; });
+}
+void nuc_mesh_destroy(nuc_mesh* m) { delete m; }
+const char* nuc_mesh_last_error(const nuc_mesh* m) { return m ? m->last_error.c_str() : "null mesh handle"; }
+
+nuc_status nuc_mesh_set(nuc_mesh* m, const double* xyz, size_t nv, const int32_t* idx, size_t nf,
+                        const int32_t* sizes, int32_t fixed) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  return guard(&m->last_error, [&] {
+    nuc::Mesh tmp;
+    std::string err;
+    if (!build_mesh(xyz, nv, idx, nf, sizes, fixed, tmp, err)) {
+      m->last_error = err;
+      return (nv > 0 && !xyz) || (nf > 0 && !idx) ? NUC_ERROR_NULL_POINTER : NUC_ERROR_INVALID_ARGUMENT;
+    }
+    const nuc::Status st = nuc::validate(tmp).status();
+    if (st.ok()) m->mesh = std::move(tmp);
+    return record(&m->last_error, st);
+  });
+}
+
+nuc_status nuc_mesh_set_repaired(nuc_mesh* m, const double* xyz, size_t nv, const int32_t* idx, size_t nf,
+                                 const int32_t* sizes, int32_t fixed, const nuc_repair_params* params,
+                                 const char** report_out) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  return guard(&m->last_error, [&] {
+    if (params && params->struct_size < sizeof(uint32_t)) {
+      m->last_error = "nuc_repair_params.struct_size is not set (use nuc_repair_params_default)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc_repair_params p;
+    nuc_repair_params_default(&p);
+    if (params) std::memcpy(&p, params, std::min<size_t>(params->struct_size, sizeof p));
+    nuc::Mesh raw;
+    std::string err;
+    if (!build_mesh(xyz, nv, idx, nf, sizes, fixed, raw, err)) {
+      m->last_error = err;
+      return (nv > 0 && !xyz) || (nf > 0 && !idx) ? NUC_ERROR_NULL_POINTER : NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::RepairParams rp;
+    rp.weld_tolerance = p.weld_tolerance;
+    rp.weld = p.weld != 0;
+    rp.drop_degenerate = p.drop_degenerate != 0;
+    rp.drop_duplicates = p.drop_duplicates != 0;
+    rp.orient = p.orient != 0;
+    rp.drop_unreferenced = p.drop_unreferenced != 0;
+    rp.drop_non_finite = p.drop_non_finite != 0;
+    nuc::Mesh out;
+    nuc::RepairReport rep;
+    nuc::Status st = nuc::repair(raw, out, rp, &rep);
+    if (st.ok()) st = nuc::validate(out).status();
+    if (st.ok()) {
+      m->mesh = std::move(out);
+      m->report = rep.summary();
+      if (report_out) *report_out = m->report.c_str();
+    }
+    return record(&m->last_error, st);
+  });
+}
+
+nuc_status nuc_mesh_load(nuc_mesh* m, const char* path) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!path) { m->last_error = "null path"; return NUC_ERROR_NULL_POINTER; }
+  return guard(&m->last_error, [&] {
+    nuc::Mesh tmp;
+    nuc::Status st = nuc::read_mesh(path, tmp);
+    if (st.ok()) st = nuc::validate(tmp).status();
+    if (st.ok()) m->mesh = std::move(tmp);
+    return record(&m->last_error, st);
+  });
+}
+
+nuc_status nuc_mesh_save(const nuc_mesh* cm, const char* path) {
+  if (!cm) return NUC_ERROR_NULL_POINTER;
+  nuc_mesh* m = const_cast<nuc_mesh*>(cm);  // the message slot is not part of the mesh value
+  if (!path) { m->last_error = "null path"; return NUC_ERROR_NULL_POINTER; }
+  return guard(&m->last_error, [&] { return record(&m->last_error, nuc::write_mesh(path, m->mesh)); });
+}
+
+size_t nuc_mesh_vertex_count(const nuc_mesh* m) { return m ? m->mesh.positions.size() : 0; }
+size_t nuc_mesh_face_count(const nuc_mesh* m) { return m ? size_t(m->mesh.num_faces()) : 0; }
+
+nuc_status nuc_mesh_get_positions(const nuc_mesh* m, double* out, size_t capacity, size_t* count) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  return guard(nullptr, [&] {
+    std::vector<double> flat(3 * m->mesh.positions.size());
+    for (size_t i = 0; i < m->mesh.positions.size(); ++i)
+      for (int k = 0; k < 3; ++k) flat[3 * i + k] = m->mesh.positions[i][k];
+    return copy_out(flat.data(), flat.size(), out, capacity, count);
+  });
+}
+
+nuc_status nuc_mesh_get_faces(const nuc_mesh* m, int32_t* out_idx, size_t idx_cap, size_t* idx_count,
+                              int32_t* out_sizes, size_t size_cap, size_t* size_count) {
+  if (!m || !idx_count || !size_count) return NUC_ERROR_NULL_POINTER;
+  return guard(nullptr, [&] {
+    std::vector<int32_t> sizes(size_t(m->mesh.num_faces()));
+    for (nuc::Index f = 0; f < m->mesh.num_faces(); ++f) sizes[f] = m->mesh.face_size(f);
+    const nuc_status a = copy_out(m->mesh.face_indices.data(), m->mesh.face_indices.size(), out_idx, idx_cap, idx_count);
+    const nuc_status b = copy_out(sizes.data(), sizes.size(), out_sizes, size_cap, size_count);
+    return a != NUC_OK ? a : b;
+  });
+}
+
+nuc_status nuc_mesh_topology(const nuc_mesh* cm, nuc_topology* out) {
+  if (!cm || !out) return NUC_ERROR_NULL_POINTER;
+  nuc_mesh* m = const_cast<nuc_mesh*>(cm);
+  return guard(&m->last_error, [&] {
+    if (out->struct_size < sizeof(uint32_t)) {
+      m->last_error = "nuc_topology.struct_size must be set to sizeof(nuc_topology)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::Adjacency adj;
+    nuc::Status st = nuc::validate(m->mesh).status();
+    if (st.ok()) st = nuc::build_adjacency(m->mesh, adj);
+    if (!st.ok()) return record(&m->last_error, st);
+    const nuc::Topology t = nuc::compute_topology(m->mesh, adj);
+    nuc_topology r;
+    r.struct_size = uint32_t(std::min<size_t>(out->struct_size, sizeof r));
+    r.vertices = t.vertices; r.faces = t.faces; r.edges = t.edges; r.components = t.components;
+    r.boundary_loops = t.boundary_loops; r.isolated_vertices = t.isolated_vertices;
+    r.euler_characteristic = t.euler_characteristic; r.genus = t.genus;
+    std::memcpy(out, &r, r.struct_size);
+    return NUC_OK;
+  });
+}
+
+void nuc_repair_params_default(nuc_repair_params* p) {
+  if (!p) return;
+  const nuc::RepairParams d;
+  p->struct_size = sizeof *p;
+  p->weld_tolerance = d.weld_tolerance;
+  p->weld = d.weld; p->drop_degenerate = d.drop_degenerate; p->drop_duplicates = d.drop_duplicates;
+  p->orient = d.orient; p->drop_unreferenced = d.drop_unreferenced; p->drop_non_finite = d.drop_non_finite;
+}
+
+// ---- path ----------------------------------------------------------------------
+nuc_status nuc_path_create(nuc_path** out) {
+  if (!out) return NUC_ERROR_NULL_POINTER;
+  *out = nullptr;
+  return guard(nullptr, [&] { *out = new nuc_path(); return NUC_OK; });
+}
+void nuc_path_destroy(nuc_path* p) { delete p; }
+const char* nuc_path_last_error(const nuc_path* p) { return p ? p->last_error.c_str() : "null path handle"; }
+size_t nuc_path_waypoint_count(const nuc_path* p) { return p ? p->path.waypoints.size() : 0; }
+size_t nuc_path_segment_count(const nuc_path* p) { return p ? size_t(p->path.num_segments()) : 0; }
+
+nuc_status nuc_path_get_waypoints(const nuc_path* p, double* out, size_t capacity, size_t* count) {
+  if (!p) return NUC_ERROR_NULL_POINTER;
+  return guard(nullptr, [&] {
+    std::vector<double> flat(6 * p->path.waypoints.size());
+    for (size_t i = 0; i < p->path.waypoints.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        flat[6 * i + k] = p->path.waypoints[i].position[k];
+        flat[6 * i + 3 + k] = p->path.waypoints[i].normal[k];
+      }
+    return copy_out(flat.data(), flat.size(), out, capacity, count);
+  });
+}
+
+nuc_status nuc_path_get_subfacets(const nuc_path* p, int32_t* out, size_t capacity, size_t* count) {
+  if (!p) return NUC_ERROR_NULL_POINTER;
+  return guard(nullptr, [&] {
+    std::vector<int32_t> flat(2 * p->path.waypoints.size());
+    for (size_t i = 0; i < p->path.waypoints.size(); ++i) {
+      flat[2 * i] = p->path.waypoints[i].facet;
+      flat[2 * i + 1] = p->path.waypoints[i].corner;
+    }
+    return copy_out(flat.data(), flat.size(), out, capacity, count);
+  });
+}
+
+nuc_status nuc_path_get_segments(const nuc_path* p, size_t* out, size_t capacity, size_t* count) {
+  if (!p) return NUC_ERROR_NULL_POINTER;
+  return guard(nullptr, [&] {
+    std::vector<size_t> off(p->path.segment_offsets.begin(), p->path.segment_offsets.end());
+    return copy_out(off.data(), off.size(), out, capacity, count);
+  });
+}
+
+nuc_status nuc_path_set(nuc_path* p, const double* w, size_t n) {
+  if (!p) return NUC_ERROR_NULL_POINTER;
+  if (n > 0 && !w) { p->last_error = "null waypoint array with a non-zero count"; return NUC_ERROR_NULL_POINTER; }
+  return guard(&p->last_error, [&] {
+    nuc::Path path;
+    path.waypoints.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      nuc::Waypoint& wp = path.waypoints[i];
+      wp.position = nuc::Vec3(w[6 * i], w[6 * i + 1], w[6 * i + 2]);
+      wp.normal = nuc::Vec3(w[6 * i + 3], w[6 * i + 4], w[6 * i + 5]);
+      if (!nuc::finite3(wp.position) || !nuc::finite3(wp.normal) || !(wp.normal.norm() > 0)) {
+        p->last_error = "waypoint " + std::to_string(i) + " has a non-finite position or a zero/non-finite normal";
+        return NUC_ERROR_INVALID_ARGUMENT;
+      }
+      wp.normal.normalize();
+    }
+    path.end_segment();
+    p->path = std::move(path);
+    p->last_error.clear();
+    return NUC_OK;
+  });
+}
+
+// ---- skeleton ------------------------------------------------------------------
+void nuc_skeleton_params_default(nuc_skeleton_params* p) {
+  if (!p) return;
+  p->struct_size = sizeof *p;
+  p->strategy = NUC_STRATEGY_PAPER;
+  p->start_facet = -1;
+}
+
+nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path* out) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!out) { m->last_error = "null output path"; return NUC_ERROR_NULL_POINTER; }
+  return guard(&m->last_error, [&] {
+    nuc_skeleton_params p;
+    nuc_skeleton_params_default(&p);
+    if (params) {
+      if (params->struct_size < sizeof(uint32_t) || params->struct_size > 4096) {
+        m->last_error = "nuc_skeleton_params.struct_size is not set (use nuc_skeleton_params_default)";
+        return NUC_ERROR_INVALID_ARGUMENT;
+      }
+      std::memcpy(&p, params, std::min<size_t>(params->struct_size, sizeof p));
+    }
+    nuc::SkeletonParams sp;
+    if (p.strategy != NUC_STRATEGY_PAPER && p.strategy != NUC_STRATEGY_BREADTH_FIRST) {
+      m->last_error = "unknown skeleton strategy " + std::to_string(p.strategy);
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    sp.strategy = static_cast<nuc::SkeletonStrategy>(p.strategy);
+    sp.start_facet = p.start_facet < 0 ? nuc::kNone : p.start_facet;
+    if (p.start_facet < -1) {
+      m->last_error = "start_facet " + std::to_string(p.start_facet) + " is negative (use -1 for automatic)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::Path path;
+    const nuc::Status st = nuc::coverage_skeleton(m->mesh, sp, path);
+    if (st.ok()) { out->path = std::move(path); out->last_error.clear(); }
+    return record(&m->last_error, st);
+  });
+}
+
+}  // extern "C"

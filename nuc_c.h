@@ -1,0 +1,151 @@
+/* nuc_c.h — C ABI of nuc (non-revisiting uniform coverage path planning).
+ *
+ * Conventions
+ *  - Every function returns nuc_status (NUC_OK = 0) unless it is a getter that cannot fail.
+ *  - Objects are opaque handles created by nuc_*_create() and released by the matching
+ *    nuc_*_destroy(), which accepts NULL. A failed call leaves a message on the handle it
+ *    was given (nuc_mesh_last_error(), ...); nuc_status_string() names the code.
+ *  - Output arrays are supplied by the caller with their capacity (in elements); the call
+ *    always sets *count to the number needed and returns NUC_ERROR_BUFFER_TOO_SMALL when
+ *    capacity is smaller. Pass out = NULL, capacity = 0 to ask for the size.
+ *  - Parameter structs start with uint32_t struct_size; fill them with the matching
+ *    nuc_*_params_default() (which sets struct_size) so later versions can add fields.
+ *    A NULL params pointer means the defaults.
+ *  - Units: whatever the mesh uses (metres for the built-in surfaces); angles in radians
+ *    unless a name says _deg.
+ *  - Thread safety: no global mutable state. Distinct handles may be used from distinct
+ *    threads at once; one handle must not be used from two threads at once.
+ *  - No exception ever crosses this boundary; nothing is printed.
+ */
+#ifndef NUC_C_H_INCLUDED
+#define NUC_C_H_INCLUDED
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define NUC_VERSION_MAJOR 0
+#define NUC_VERSION_MINOR 1
+#define NUC_VERSION_PATCH 0
+#define NUC_VERSION_NUMBER (NUC_VERSION_MAJOR * 10000 + NUC_VERSION_MINOR * 100 + NUC_VERSION_PATCH)
+
+#if defined(_WIN32) && defined(NUC_BUILDING_SHARED)
+#define NUC_API __declspec(dllexport)
+#elif defined(__GNUC__)
+#define NUC_API __attribute__((visibility("default")))
+#else
+#define NUC_API
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status codes: values are fixed forever (never renumbered). */
+typedef enum nuc_status {
+  NUC_OK = 0,
+  NUC_ERROR_INVALID_ARGUMENT = 1,
+  NUC_ERROR_INVALID_MESH = 2,
+  NUC_ERROR_IO = 3,
+  NUC_ERROR_PARSE = 4,
+  NUC_ERROR_UNSUPPORTED = 5,
+  NUC_ERROR_CANCELLED = 6,
+  NUC_ERROR_BUFFER_TOO_SMALL = 7,
+  NUC_ERROR_OUT_OF_MEMORY = 8,
+  NUC_ERROR_INTERNAL = 9,
+  NUC_ERROR_BUDGET_EXCEEDED = 10,
+  NUC_ERROR_NULL_POINTER = 11
+} nuc_status;
+
+/** Static, never NULL: "ok", "invalid argument", ... */
+NUC_API const char* nuc_status_string(nuc_status status);
+/** NUC_VERSION_NUMBER of the library actually linked (compare with the header's). */
+NUC_API uint32_t nuc_version_number(void);
+/** "0.1.0" */
+NUC_API const char* nuc_version(void);
+
+/* ---- Mesh --------------------------------------------------------------------- */
+typedef struct nuc_mesh nuc_mesh;
+
+NUC_API nuc_status nuc_mesh_create(nuc_mesh** out_mesh);
+NUC_API void nuc_mesh_destroy(nuc_mesh* mesh);
+/** Message of the last failed call on this handle ("" if none). Valid until the next call. */
+NUC_API const char* nuc_mesh_last_error(const nuc_mesh* mesh);
+
+/** Replaces the mesh content with copies of the arrays: xyz holds 3*num_vertices doubles;
+ *  indices holds the corners of num_faces faces, each of face_sizes[f] corners, or of
+ *  fixed_face_size corners when face_sizes is NULL (3 = triangles). The data is
+ *  validated (see nuc_mesh_validate) and rejected with NUC_ERROR_INVALID_MESH if invalid,
+ *  leaving the mesh unchanged. */
+NUC_API nuc_status nuc_mesh_set(nuc_mesh* mesh, const double* xyz, size_t num_vertices, const int32_t* indices,
+                                size_t num_faces, const int32_t* face_sizes, int32_t fixed_face_size);
+/** Reads OBJ, OFF, STL (ASCII/binary) or PLY (ASCII/binary), chosen by content/extension,
+ *  then validates. On failure the mesh is unchanged. */
+NUC_API nuc_status nuc_mesh_load(nuc_mesh* mesh, const char* path);
+/** Writes the format named by the extension (.obj .off .stl .ply). */
+NUC_API nuc_status nuc_mesh_save(const nuc_mesh* mesh, const char* path);
+
+NUC_API size_t nuc_mesh_vertex_count(const nuc_mesh* mesh);
+NUC_API size_t nuc_mesh_face_count(const nuc_mesh* mesh);
+/** 3 doubles per vertex. */
+NUC_API nuc_status nuc_mesh_get_positions(const nuc_mesh* mesh, double* out_xyz, size_t capacity, size_t* count);
+/** Corner indices of all faces back to back, and the per-face sizes. */
+NUC_API nuc_status nuc_mesh_get_faces(const nuc_mesh* mesh, int32_t* out_indices, size_t index_capacity,
+                                      size_t* index_count, int32_t* out_face_sizes, size_t size_capacity,
+                                      size_t* size_count);
+
+typedef struct nuc_topology {
+  uint32_t struct_size;
+  int32_t vertices, faces, edges, components, boundary_loops, isolated_vertices;
+  int32_t euler_characteristic, genus;
+} nuc_topology;
+/** Requires a valid mesh (it is, after a successful set/load). */
+NUC_API nuc_status nuc_mesh_topology(const nuc_mesh* mesh, nuc_topology* out);
+
+typedef struct nuc_repair_params {
+  uint32_t struct_size;
+  double weld_tolerance; /* absolute; 0 = exact coincidence */
+  int32_t weld, drop_degenerate, drop_duplicates, orient, drop_unreferenced, drop_non_finite; /* booleans */
+} nuc_repair_params;
+NUC_API void nuc_repair_params_default(nuc_repair_params* params);
+/** Sets unvalidated raw arrays through the opt-in repair (weld, drop degenerate and
+ *  duplicate faces, orient consistently). *report_out (may be NULL) receives a summary
+ *  string valid until the next call on this mesh. */
+NUC_API nuc_status nuc_mesh_set_repaired(nuc_mesh* mesh, const double* xyz, size_t num_vertices,
+                                         const int32_t* indices, size_t num_faces, const int32_t* face_sizes,
+                                         int32_t fixed_face_size, const nuc_repair_params* params,
+                                         const char** report_out);
+
+/* ---- Path ---------------------------------------------------------------------- */
+typedef struct nuc_path nuc_path;
+
+NUC_API nuc_status nuc_path_create(nuc_path** out_path);
+NUC_API void nuc_path_destroy(nuc_path* path);
+NUC_API const char* nuc_path_last_error(const nuc_path* path);
+NUC_API size_t nuc_path_waypoint_count(const nuc_path* path);
+NUC_API size_t nuc_path_segment_count(const nuc_path* path);
+/** 6 doubles per waypoint: x, y, z, nx, ny, nz. */
+NUC_API nuc_status nuc_path_get_waypoints(const nuc_path* path, double* out, size_t capacity, size_t* count);
+/** 2 int32 per waypoint: (facet, corner) of its sub-facet, -1 when not from a skeleton. */
+NUC_API nuc_status nuc_path_get_subfacets(const nuc_path* path, int32_t* out, size_t capacity, size_t* count);
+/** segment_count + 1 offsets: segment s is waypoints [off[s], off[s+1]). */
+NUC_API nuc_status nuc_path_get_segments(const nuc_path* path, size_t* out, size_t capacity, size_t* count);
+/** Replaces the path by waypoints (6 doubles each) in one segment. */
+NUC_API nuc_status nuc_path_set(nuc_path* path, const double* waypoints, size_t count);
+
+/* ---- Coverage skeleton --------------------------------------------------------- */
+typedef enum nuc_strategy { NUC_STRATEGY_PAPER = 0, NUC_STRATEGY_BREADTH_FIRST = 1 } nuc_strategy;
+
+typedef struct nuc_skeleton_params {
+  uint32_t struct_size;
+  int32_t strategy;    /* nuc_strategy */
+  int32_t start_facet; /* -1 = automatic (Theorem 1) */
+} nuc_skeleton_params;
+NUC_API void nuc_skeleton_params_default(nuc_skeleton_params* params);
+/** Path through every sub-facet of the edge-subdivided mesh exactly once (one segment per
+ *  connected component). Errors are reported on `mesh`. */
+NUC_API nuc_status nuc_skeleton(nuc_mesh* mesh, const nuc_skeleton_params* params, nuc_path* out_path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* NUC_C_H_INCLUDED */

@@ -1,0 +1,287 @@
+namespace nuc {
+
+class Surface;  // 50_surface.hpp
+
+// [SECTION] Edge subdivision (paper Eq. 1)
+/// Splits every n-gon F = (v_0..v_{n-1}) into n quads q_k = [b, m_k, v_{k+1}, m_{k+1}],
+/// b the barycentre, m_k the midpoint of edge (v_k, v_{k+1}). Quad q_k of face f is
+/// face number `mesh.face_offsets[f] + k` of the result (one quad per half-edge), so
+/// sub-facet ids are half-edge ids. Output vertices: the input vertices, then one
+/// midpoint per undirected edge, then one barycentre per face. Orientation follows the
+/// input. Requires a valid mesh (validate()).
+Status subdivide(const Mesh& mesh, Mesh& quads);
+
+/// Centre of sub-facet k of face f (the mean of its four corners), written as a
+/// combination of the face's vertices: b/4 + v_k/8 + v_{k+1}/2 + v_{k+2}/8.
+Vec3 subfacet_center(const Mesh& mesh, Index f, Index k);
+
+/// Area-weighted vertex normals (sum of incident face area vectors, normalised),
+/// consistent with the face winding. Isolated vertices get +z.
+std::vector<Vec3> vertex_normals(const Mesh& mesh);
+
+// [SECTION] Coverage skeleton (paper Step 2, Eqs. 2-4, Theorems 1-2)
+/// How the spanning tree of facets is grown; the walk around it is the path.
+enum class SkeletonStrategy : int {
+  paper = 0,          ///< depth-first, first uncovered neighbour in edge order (the paper's rule)
+  breadth_first = 1,  ///< breadth-first from the start facet: shorter branches, more turns
+};
+const char* strategy_name(SkeletonStrategy s) noexcept;
+/// Parses "paper", "bfs" / "breadth-first"; false if unknown.
+bool parse_strategy(const std::string& name, SkeletonStrategy& out);
+
+struct SkeletonParams {
+  SkeletonStrategy strategy = SkeletonStrategy::paper;
+  /// Facet holding the first (and last) sub-facet of the first component's segment;
+  /// kNone = chosen by Theorem 1 (a boundary facet on open surfaces).
+  Index start_facet = kNone;
+  /// Optional surface to project waypoints onto (position and normal); nullptr = use
+  /// the mesh itself (vertex normals interpolated at the sub-facet centre).
+  const Surface* surface = nullptr;
+};
+
+/// Per-component summary of a skeleton.
+struct SkeletonInfo {
+  Index facets = 0, subfacets = 0, components = 0;
+  std::vector<Index> start_facets;  ///< the root facet of each component's tree
+};
+
+/// A path through every sub-facet of `mesh` exactly once, each step to an edge-adjacent
+/// sub-facet; one Path segment per connected component. Linear time and memory.
+/// Waypoints carry (facet, corner) = (f, k) of sub-facet q_k of face f.
+/// Errors: Code::invalid_mesh (validation problems, named), Code::invalid_argument
+/// (start_facet out of range).
+Status coverage_skeleton(const Mesh& mesh, const SkeletonParams& params, Path& path, SkeletonInfo* info = nullptr);
+
+}  // namespace nuc
+//@@IMPLEMENTATION
+namespace nuc {
+
+Vec3 subfacet_center(const Mesh& m, Index f, Index k) {
+  const Index n = m.face_size(f);
+  const Vec3 b = m.face_centroid(f);
+  return 0.25 * b + 0.125 * m.positions[m.face_vertex(f, k)] + 0.5 * m.positions[m.face_vertex(f, (k + 1) % n)] +
+         0.125 * m.positions[m.face_vertex(f, (k + 2) % n)];
+}
+
+std::vector<Vec3> vertex_normals(const Mesh& m) {
+  std::vector<Vec3> n(size_t(m.num_vertices()), Vec3::Zero());
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Vec3 a = m.face_area_vector(f);
+    for (Index i = 0; i < m.face_size(f); ++i) n[m.face_vertex(f, i)] += a;
+  }
+  for (Vec3& v : n) {
+    const double l = v.norm();
+    v = l > 0 ? Vec3(v / l) : Vec3(Vec3::UnitZ());
+  }
+  return n;
+}
+
+Status subdivide(const Mesh& m, Mesh& q) {
+  Adjacency adj;
+  if (Status st = detail::validate_impl(m, ValidateParams{}, &adj).status(); !st) return st;
+  q.clear();
+  q.positions = m.positions;
+  // one midpoint per undirected edge: the lower half-edge id of a twin pair owns it
+  std::vector<Index> mid(m.face_indices.size(), kNone);
+  for (Index h = 0; h < m.num_halfedges(); ++h) {
+    const Index o = adj.opposite[h];
+    if (o != kNone && o < h) { mid[h] = mid[o]; continue; }
+    mid[h] = q.add_vertex(0.5 * (m.positions[adj.source(m, h)] + m.positions[adj.target(m, h)]));
+  }
+  std::vector<Index> bary(size_t(m.num_faces()));
+  for (Index f = 0; f < m.num_faces(); ++f) bary[f] = q.add_vertex(m.face_centroid(f));
+  q.face_indices.reserve(4 * m.face_indices.size());
+  q.face_offsets.reserve(m.face_indices.size() + 1);
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Index n = m.face_size(f), o = m.face_offsets[f];
+    for (Index k = 0; k < n; ++k)
+      q.add_face({bary[f], mid[o + k], m.face_vertex(f, (k + 1) % n), mid[o + (k + 1) % n]});
+  }
+  return Status::Ok();
+}
+
+const char* strategy_name(SkeletonStrategy s) noexcept {
+  switch (s) {
+    case SkeletonStrategy::paper: return "paper";
+    case SkeletonStrategy::breadth_first: return "bfs";
+  }
+  return "unknown";
+}
+
+bool parse_strategy(const std::string& s, SkeletonStrategy& out) {
+  if (s == "paper" || s == "dfs") { out = SkeletonStrategy::paper; return true; }
+  if (s == "bfs" || s == "breadth-first") { out = SkeletonStrategy::breadth_first; return true; }
+  return false;
+}
+
+namespace detail {
+
+// Grows a spanning tree of the facets of one component from `root`, never using the
+// dual edge through half-edge `banned` (the root's open edge). parent_he[f] = the
+// half-edge of f that leads to its parent (kNone for the root). Returns the number of
+// facets reached. Linear: each half-edge is looked at a bounded number of times.
+inline Index grow_tree(const Mesh& m, const Adjacency& adj, Index root, Index banned, SkeletonStrategy strategy,
+                       std::vector<Index>& parent_he, std::vector<Index>& touched) {
+  Index reached = 1;
+  parent_he[root] = kNone;
+  touched.push_back(root);
+  const Index banned_twin = banned == kNone ? kNone : adj.opposite[banned];
+  auto usable = [&](Index h) { return h != banned && h != banned_twin && adj.opposite[h] != kNone; };
+  // first edge looked at in f: the one after its parent edge (the paper's "first
+  // uncovered adjacent facet" in edge order, starting where we came in)
+  auto first_edge = [&](Index f) {
+    const Index p = parent_he[f];
+    return p == kNone ? (banned != kNone && adj.face_of[banned] == f ? adj.next(m, banned) : m.face_offsets[f])
+                      : adj.next(m, p);
+  };
+  if (strategy == SkeletonStrategy::breadth_first) {
+    std::vector<Index> queue{root};
+    for (size_t qi = 0; qi < queue.size(); ++qi) {
+      const Index f = queue[qi];
+      Index h = first_edge(f);
+      for (Index c = 0; c < m.face_size(f); ++c, h = adj.next(m, h)) {
+        if (!usable(h)) continue;
+        const Index o = adj.opposite[h], g = adj.face_of[o];
+        if (parent_he[g] != kNone - 1) continue;  // already in the tree
+        parent_he[g] = o;
+        touched.push_back(g);
+        ++reached;
+        queue.push_back(g);
+      }
+    }
+    return reached;
+  }
+  // depth first with an explicit stack of (facet, edges left to look at, cursor)
+  struct Frame { Index f, left, h; };
+  std::vector<Frame> stack;
+  stack.push_back({root, m.face_size(root), first_edge(root)});
+  while (!stack.empty()) {
+    Frame& fr = stack.back();
+    if (fr.left == 0) { stack.pop_back(); continue; }
+    const Index h = fr.h;
+    fr.h = adj.next(m, h);
+    --fr.left;
+    if (!usable(h)) continue;
+    const Index o = adj.opposite[h], g = adj.face_of[o];
+    if (parent_he[g] != kNone - 1) continue;
+    parent_he[g] = o;
+    touched.push_back(g);
+    ++reached;
+    stack.push_back({g, m.face_size(g) - 1, adj.next(m, o)});
+  }
+  return reached;
+}
+
+}  // namespace detail
+
+Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path, SkeletonInfo* info) {
+  path.clear();
+  Adjacency adj;
+  if (Status st = detail::validate_impl(m, ValidateParams{}, &adj).status(); !st) return st;
+  const Index nf = m.num_faces();
+  if (params.start_facet != kNone && (params.start_facet < 0 || params.start_facet >= nf))
+    return error(Code::invalid_argument, "skeleton: start_facet " + std::to_string(params.start_facet) +
+                                             " out of range [0, " + std::to_string(nf) + ")");
+  const Topology topo = compute_topology(m, adj);
+  const std::vector<Vec3> vn = params.surface ? std::vector<Vec3>() : vertex_normals(m);
+  // component order: the pinned start's component first, then by lowest facet index
+  std::vector<Index> comp_root(size_t(topo.components), kNone), comp_size(size_t(topo.components), 0);
+  std::vector<Index> comp_boundary_he(size_t(topo.components), kNone);
+  for (Index f = 0; f < nf; ++f) {
+    const Index c = topo.face_component[f];
+    ++comp_size[c];
+    if (comp_root[c] == kNone) comp_root[c] = f;
+    if (comp_boundary_he[c] == kNone)
+      for (Index h = m.face_offsets[f]; h < m.face_offsets[f + 1]; ++h)
+        if (adj.opposite[h] == kNone) { comp_boundary_he[c] = h; break; }
+  }
+  std::vector<Index> order;
+  if (params.start_facet != kNone) order.push_back(topo.face_component[params.start_facet]);
+  for (Index c = 0; c < topo.components; ++c)
+    if (order.empty() || c != order[0]) order.push_back(c);
+
+  std::vector<Index> parent_he(size_t(nf), kNone - 1), touched;  // kNone - 1 = not in the tree
+  path.waypoints.reserve(m.face_indices.size());
+  if (info) *info = SkeletonInfo{nf, m.num_halfedges(), topo.components, {}};
+
+  for (Index c : order) {
+    // Theorem 1: the root facet's open edge (where the walk starts and ends) must leave
+    // the rest of the component connected. A boundary edge always does; on a closed
+    // surface every dual edge lies on a cycle (around a vertex), so any edge does, but
+    // we verify by growing the tree and try the next edge if the component is not reached.
+    std::vector<std::pair<Index, Index>> candidates;  // (root, open half-edge)
+    if (params.start_facet != kNone && c == topo.face_component[params.start_facet]) {
+      const Index f = params.start_facet;
+      for (Index h = m.face_offsets[f]; h < m.face_offsets[f + 1]; ++h)
+        if (adj.opposite[h] == kNone) candidates.push_back({f, h});
+      for (Index h = m.face_offsets[f]; h < m.face_offsets[f + 1]; ++h)
+        if (adj.opposite[h] != kNone) candidates.push_back({f, h});
+    } else if (comp_boundary_he[c] != kNone) {
+      candidates.push_back({adj.face_of[comp_boundary_he[c]], comp_boundary_he[c]});
+    } else {
+      const Index f = comp_root[c];
+      for (Index h = m.face_offsets[f]; h < m.face_offsets[f + 1]; ++h) candidates.push_back({f, h});
+    }
+    Index root = kNone, open = kNone;
+    for (auto [f, h] : candidates) {
+      for (Index g : touched) parent_he[g] = kNone - 1;
+      touched.clear();
+      if (detail::grow_tree(m, adj, f, h, params.strategy, parent_he, touched) == comp_size[c]) {
+        root = f; open = h;
+        break;
+      }
+    }
+    if (root == kNone)
+      return error(Code::internal, "skeleton: no spanning tree leaves the start facet's open edge free (component of facet " +
+                                       std::to_string(comp_root[c]) + ")");
+    if (info) info->start_facets.push_back(root);
+    // Walk around the tree: in facet f entered at quad s, emit q_s, q_{s+1}, ... and
+    // before stepping from q_{k-1} to q_k across the spoke to edge e_k, descend into the
+    // child behind e_k (if any), entering it at the quad holding v_k. Explicit stack.
+    struct Frame { Index f, s, t; };
+    std::vector<Frame> stack;
+    const Index root_start = open - m.face_offsets[root];  // q_s..q_{s-1}: spoke s is never crossed
+    stack.push_back({root, root_start, 0});
+    while (!stack.empty()) {
+      Frame& fr = stack.back();
+      const Index n = m.face_size(fr.f);
+      if (fr.t == n) { stack.pop_back(); continue; }
+      const Index k = (fr.s + fr.t) % n;
+      if (fr.t > 0) {
+        // crossing spoke k between q_{k-1} and q_k: a child behind edge e_k?
+        const Index h = m.face_offsets[fr.f] + k;
+        const Index o = adj.opposite[h];
+        if (o != kNone && parent_he[adj.face_of[o]] == o && adj.face_of[o] != fr.f) {
+          const Index g = adj.face_of[o];
+          parent_he[g] = kNone - 2;  // mark as visited so we do not descend twice
+          stack.push_back({g, o - m.face_offsets[g], 0});
+          continue;
+        }
+      }
+      Waypoint w;
+      w.facet = fr.f;
+      w.corner = k;
+      w.position = subfacet_center(m, fr.f, k);
+      if (params.surface) {
+        const SurfacePoint sp = params.surface->closest_point(w.position);
+        w.position = sp.position;
+        w.normal = sp.normal;
+      } else {
+        const Index a = m.face_vertex(fr.f, k), b = m.face_vertex(fr.f, (k + 1) % n), d = m.face_vertex(fr.f, (k + 2) % n);
+        Vec3 nb = Vec3::Zero();
+        for (Index i = 0; i < n; ++i) nb += vn[m.face_vertex(fr.f, i)];
+        const Vec3 nrm = 0.25 * nb / double(n) + 0.125 * vn[a] + 0.5 * vn[b] + 0.125 * vn[d];
+        w.normal = nrm.norm() > 0 ? Vec3(nrm.normalized()) : Vec3(m.face_area_vector(fr.f).normalized());
+      }
+      path.waypoints.push_back(w);
+      ++fr.t;
+    }
+    path.end_segment();
+  }
+  if (path.size() != m.num_halfedges())
+    return error(Code::internal, "skeleton: visited " + std::to_string(path.size()) + " of " +
+                                     std::to_string(m.num_halfedges()) + " sub-facets");
+  return Status::Ok();
+}
+
+}  // namespace nuc

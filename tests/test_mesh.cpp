@@ -1,0 +1,212 @@
+#include "testutil.hpp"
+
+using namespace nuc;
+using nuctest::flat_grid;
+
+TEST_SUITE("mesh") {
+
+TEST_CASE("adjacency: twins on a grid, boundary on the rim") {
+  const Mesh m = flat_grid(3, 2, false);
+  Adjacency adj;
+  REQUIRE(build_adjacency(m, adj).ok());
+  Index boundary = 0;
+  for (Index h = 0; h < m.num_halfedges(); ++h) {
+    if (adj.opposite[h] == kNone) { ++boundary; continue; }
+    CHECK(adj.opposite[adj.opposite[h]] == h);
+    CHECK(adj.source(m, adj.opposite[h]) == adj.target(m, h));
+  }
+  CHECK(boundary == 2 * (3 + 2));
+}
+
+TEST_CASE("topology: grid, sphere, torus, double torus, holes, two components") {
+  struct Case { const char* name; Mesh m; Index comps, loops; int genus, chi; };
+  Mesh holes = flat_grid(6, 6, false);
+  {
+    Mesh h; h.positions = holes.positions;
+    for (Index f = 0; f < holes.num_faces(); ++f)
+      if (f != 7 && f != 27) h.add_face(holes.face_begin(f), holes.face_size(f));
+    holes = h;
+  }
+  std::vector<Case> cases{
+      {"grid", flat_grid(4, 3), 1, 1, 0, 1},
+      {"sphere", nuctest::sphere(12, 8), 1, 0, 0, 2},
+      {"torus", nuctest::torus(12, 8), 1, 0, 1, 0},
+      {"double torus", nuctest::double_torus(), 1, 0, 2, -2},
+      {"grid with two holes", holes, 1, 3, 0, -1},
+      {"two components", nuctest::disjoint_union(flat_grid(2, 2), nuctest::sphere(6, 4), Vec3(5, 0, 0)), 2, 1, 0, 3},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.name);
+    REQUIRE(validate(c.m).ok());
+    Adjacency adj;
+    REQUIRE(build_adjacency(c.m, adj).ok());
+    const Topology t = compute_topology(c.m, adj);
+    CHECK(t.components == c.comps);
+    CHECK(t.boundary_loops == c.loops);
+    CHECK(t.genus == c.genus);
+    CHECK(t.euler_characteristic == c.chi);
+  }
+}
+
+TEST_CASE("validate: each problem is named") {
+  auto first = [](const Mesh& m) {
+    const ValidationReport r = validate(m);
+    return r.problems.empty() ? std::string() : r.problems[0].message;
+  };
+  auto kind = [](const Mesh& m) { return validate(m).problems.at(0).kind; };
+  SUBCASE("empty") {
+    Mesh m;
+    CHECK(kind(m) == ProblemKind::empty_mesh);
+  }
+  SUBCASE("index out of range") {
+    Mesh m = flat_grid(1, 1);
+    m.face_indices[4] = 99;
+    CHECK(kind(m) == ProblemKind::bad_index);
+    CHECK(first(m).find("face 1") != std::string::npos);
+    CHECK(first(m).find("99") != std::string::npos);
+  }
+  SUBCASE("negative index") {
+    Mesh m = flat_grid(1, 1);
+    m.face_indices[0] = -3;
+    CHECK(kind(m) == ProblemKind::bad_index);
+    CHECK(first(m).find("-3") != std::string::npos);
+  }
+  SUBCASE("NaN coordinate") {
+    Mesh m = flat_grid(1, 1);
+    m.positions[2].y() = std::numeric_limits<double>::quiet_NaN();
+    CHECK(kind(m) == ProblemKind::non_finite_coordinate);
+    CHECK(first(m).find("vertex 2") != std::string::npos);
+  }
+  SUBCASE("Inf coordinate") {
+    Mesh m = flat_grid(1, 1);
+    m.positions[0].x() = std::numeric_limits<double>::infinity();
+    CHECK(kind(m) == ProblemKind::non_finite_coordinate);
+  }
+  SUBCASE("fewer than 3 distinct vertices") {
+    Mesh m = flat_grid(1, 1);
+    m.add_face({0, 1, 1});
+    CHECK(kind(m) == ProblemKind::degenerate_face);
+    CHECK(first(m).find("face 2") != std::string::npos);
+    Mesh two = flat_grid(1, 1);
+    two.add_face({0, 1});
+    CHECK(kind(two) == ProblemKind::degenerate_face);
+  }
+  SUBCASE("duplicate face") {
+    Mesh m = flat_grid(2, 1);
+    m.add_face({m.face_vertex(0, 0), m.face_vertex(0, 2), m.face_vertex(0, 1)});
+    const ValidationReport r = validate(m);
+    REQUIRE(!r.ok());
+    bool found = false;
+    for (const auto& p : r.problems) found |= p.kind == ProblemKind::duplicate_face;
+    CHECK(found);
+  }
+  SUBCASE("non-manifold edge") {
+    Mesh m;
+    for (int i = 0; i < 5; ++i) m.add_vertex(Vec3(i == 2, i == 3, i == 4));
+    m.positions[0] = Vec3(0, 0, 0); m.positions[1] = Vec3(1, 0, 0);
+    m.positions[2] = Vec3(0, 1, 0); m.positions[3] = Vec3(0, -1, 0); m.positions[4] = Vec3(0, 0, 1);
+    m.add_face({0, 1, 2}); m.add_face({1, 0, 3}); m.add_face({0, 1, 4});
+    CHECK(kind(m) == ProblemKind::non_manifold_edge);
+    CHECK(first(m).find("edge (0, 1)") != std::string::npos);
+  }
+  SUBCASE("non-manifold vertex (bow tie)") {
+    Mesh m;
+    m.add_vertex(Vec3(0, 0, 0));
+    m.add_vertex(Vec3(1, 0, 0)); m.add_vertex(Vec3(1, 1, 0));
+    m.add_vertex(Vec3(-1, 0, 0)); m.add_vertex(Vec3(-1, -1, 0));
+    m.add_face({0, 1, 2}); m.add_face({0, 3, 4});
+    CHECK(kind(m) == ProblemKind::non_manifold_vertex);
+    CHECK(first(m).find("vertex 0") != std::string::npos);
+  }
+  SUBCASE("inconsistent orientation") {
+    Mesh m = flat_grid(2, 1);
+    std::reverse(m.face_indices.begin() + m.face_offsets[1], m.face_indices.begin() + m.face_offsets[2]);
+    CHECK(kind(m) == ProblemKind::inconsistent_orientation);
+  }
+  SUBCASE("status summarises") {
+    Mesh m = flat_grid(1, 1);
+    m.face_indices[0] = 50; m.face_indices[3] = 60;
+    const Status st = validate(m).status();
+    CHECK(st.code == Code::invalid_mesh);
+    CHECK(st.message.find("more problem") != std::string::npos);
+  }
+}
+
+TEST_CASE("repair: welds, drops, orients, reports; input untouched") {
+  Mesh m = flat_grid(3, 3);
+  // split the mesh into a soup: every triangle gets its own corners
+  Mesh soup;
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    Index c[3];
+    for (int i = 0; i < 3; ++i) c[i] = soup.add_vertex(m.positions[m.face_vertex(f, i)]);
+    if (f % 3 == 1) std::swap(c[1], c[2]);   // flip some faces
+    soup.add_face(c, 3);
+  }
+  soup.add_face({0, 1, 1});                  // degenerate
+  soup.add_face({0, 1, 2});                  // duplicate of face 0
+  const Mesh before = soup;
+  CHECK(!validate(soup).ok());
+  Mesh out;
+  RepairReport rep;
+  REQUIRE(repair(soup, out, RepairParams{}, &rep).ok());
+  CHECK(validate(out).ok());
+  CHECK(out.num_vertices() == m.num_vertices());
+  CHECK(out.num_faces() == m.num_faces());
+  CHECK(rep.dropped_degenerate == 1);
+  CHECK(rep.dropped_duplicates == 1);
+  CHECK(rep.flipped_faces > 0);
+  CHECK(rep.welded_vertices == size_t(3 * m.num_faces() - m.num_vertices()));
+  CHECK(rep.summary().find("welded") != std::string::npos);
+  CHECK(soup.face_indices == before.face_indices);  // input unchanged
+  CHECK(soup.positions == before.positions);
+  // all faces now agree with the majority orientation of their component
+  Adjacency adj;
+  CHECK(build_adjacency(out, adj).ok());
+}
+
+TEST_CASE("repair: weld with tolerance, Moebius strip is refused") {
+  Mesh m = flat_grid(2, 2);
+  Mesh soup;
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    Index c[3];
+    for (int i = 0; i < 3; ++i) c[i] = soup.add_vertex(m.positions[m.face_vertex(f, i)] + Vec3(1e-7 * (f % 2), 0, 0));
+    soup.add_face(c, 3);
+  }
+  Mesh out;
+  RepairParams p;
+  p.weld_tolerance = 1e-6;
+  REQUIRE(repair(soup, out, p).ok());
+  CHECK(out.num_vertices() == m.num_vertices());
+  CHECK(validate(out).ok());
+  // Moebius strip from quads
+  Mesh mob;
+  const int n = 12;
+  const double pi = 3.14159265358979323846;
+  for (int i = 0; i < n; ++i)
+    for (int s = -1; s <= 1; s += 2) {
+      const double t = 2 * pi * i / n, w = 0.3 * s;
+      mob.add_vertex(Vec3((1 + w * std::cos(t / 2)) * std::cos(t), (1 + w * std::cos(t / 2)) * std::sin(t), w * std::sin(t / 2)));
+    }
+  for (int i = 0; i < n; ++i) {
+    const Index a = 2 * i, b = 2 * i + 1;
+    const Index c = i + 1 < n ? 2 * (i + 1) : 1, d = i + 1 < n ? 2 * (i + 1) + 1 : 0;  // the twist
+    mob.add_face({a, c, d, b});
+  }
+  const Status st = repair(mob, out, RepairParams{});
+  CHECK(st.code == Code::invalid_mesh);
+  CHECK(st.message.find("orientable") != std::string::npos);
+}
+
+TEST_CASE("repair: non-manifold edge loses its extra faces") {
+  Mesh m;
+  m.add_vertex(Vec3(0, 0, 0)); m.add_vertex(Vec3(1, 0, 0)); m.add_vertex(Vec3(0, 1, 0));
+  m.add_vertex(Vec3(0, -1, 0)); m.add_vertex(Vec3(0, 0, 1));
+  m.add_face({0, 1, 2}); m.add_face({1, 0, 3}); m.add_face({0, 1, 4});
+  Mesh out;
+  RepairReport rep;
+  REQUIRE(repair(m, out, RepairParams{}, &rep).ok());
+  CHECK(rep.non_manifold_edges_split == 1);
+  CHECK(validate(out).ok());
+}
+
+}  // TEST_SUITE

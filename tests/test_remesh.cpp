@@ -1,0 +1,406 @@
+// Isotropic remeshing: topology, features, boundaries and quality on small meshes;
+// parameter and input errors; determinism; the quality report itself.
+#include "testutil.hpp"
+#include <cmath>
+#include <vector>
+
+namespace {
+
+using nuc::Code;
+using nuc::Index;
+using nuc::Mesh;
+using nuc::MeshQuality;
+using nuc::RemeshParams;
+using nuc::Status;
+using nuc::Vec3;
+
+const double kPi = 3.14159265358979323846;
+
+nuc::Topology topology_of(const Mesh& m) {
+  nuc::Adjacency adj;
+  const Status st = nuc::build_adjacency(m, adj);
+  REQUIRE_MESSAGE(st.ok(), st.message);
+  return nuc::compute_topology(m, adj);
+}
+
+struct Segment { Vec3 a, b; };
+
+double dist_to_segment(const Vec3& p, const Segment& s) {
+  const Vec3 d = s.b - s.a;
+  const double l2 = d.squaredNorm();
+  const double t = l2 > 0 ? std::min(1.0, std::max(0.0, (p - s.a).dot(d) / l2)) : 0.0;
+  return (s.a + t * d - p).norm();
+}
+double dist_to_segments(const Vec3& p, const std::vector<Segment>& segs) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& s : segs) best = std::min(best, dist_to_segment(p, s));
+  return best;
+}
+
+// Edges of a triangle mesh, written by the test itself: boundary edges (one face) and
+// sharp edges (dihedral angle above `angle_deg`).
+struct EdgeSets { std::vector<Segment> boundary, sharp; };
+EdgeSets classify_edges(const Mesh& m, double angle_deg) {
+  EdgeSets out;
+  nuc::Adjacency adj;
+  REQUIRE(nuc::build_adjacency(m, adj).ok());
+  const double c = std::cos(angle_deg * kPi / 180);
+  for (Index h = 0; h < m.num_halfedges(); ++h) {
+    const Index o = adj.opposite[h];
+    const Segment s{m.positions[adj.source(m, h)], m.positions[adj.target(m, h)]};
+    if (o == nuc::kNone) { out.boundary.push_back(s); continue; }
+    if (o < h) continue;
+    const Vec3 n1 = m.face_area_vector(adj.face_of[h]).normalized(), n2 = m.face_area_vector(adj.face_of[o]).normalized();
+    if (n1.dot(n2) < c) out.sharp.push_back(s);
+  }
+  return out;
+}
+
+// Every output feature/boundary edge lies on an input one, and every input one is covered
+// (its midpoint is near an output one). tol in mesh units.
+void check_polylines(const std::vector<Segment>& in, const std::vector<Segment>& out, double tol, const char* what) {
+  INFO(what);
+  for (const auto& s : out) {
+    CHECK(dist_to_segments(s.a, in) < tol);
+    CHECK(dist_to_segments(s.b, in) < tol);
+    CHECK(dist_to_segments(0.5 * (s.a + s.b), in) < tol);
+  }
+  double len_in = 0, len_out = 0;
+  for (const auto& s : in) len_in += (s.b - s.a).norm();
+  for (const auto& s : out) len_out += (s.b - s.a).norm();
+  // polyline length kept (a chord per output edge is a little shorter on curved lines)
+  CHECK(len_out <= len_in * (1 + 1e-9));
+  CHECK(len_out >= len_in * 0.97);
+}
+
+bool has_vertex_at(const Mesh& m, const Vec3& p) {
+  for (const Vec3& q : m.positions)
+    if (q == p) return true;
+  return false;
+}
+
+// Polyline corners of the input: vertices where != 2 boundary/sharp edges meet, or where
+// the polyline turns by more than 60 degrees.
+std::vector<Vec3> corners_of(const Mesh& m, double angle_deg) {
+  nuc::Adjacency adj;
+  REQUIRE(nuc::build_adjacency(m, adj).ok());
+  const double c = std::cos(angle_deg * kPi / 180);
+  std::vector<std::vector<Index>> nb(size_t(m.num_vertices()));
+  for (Index h = 0; h < m.num_halfedges(); ++h) {
+    const Index o = adj.opposite[h];
+    bool feat = o == nuc::kNone;
+    if (!feat && o > h)
+      feat = m.face_area_vector(adj.face_of[h]).normalized().dot(m.face_area_vector(adj.face_of[o]).normalized()) < c;
+    if (!feat) continue;
+    nb[adj.source(m, h)].push_back(adj.target(m, h));
+    nb[adj.target(m, h)].push_back(adj.source(m, h));
+  }
+  std::vector<Vec3> out;
+  for (Index v = 0; v < m.num_vertices(); ++v) {
+    if (nb[v].empty()) continue;
+    bool corner = nb[v].size() != 2;
+    if (!corner) {
+      const Vec3 d1 = (m.positions[v] - m.positions[nb[v][0]]).normalized();
+      const Vec3 d2 = (m.positions[nb[v][1]] - m.positions[v]).normalized();
+      corner = d1.dot(d2) < std::cos(60 * kPi / 180);
+    }
+    if (corner) out.push_back(m.positions[v]);
+  }
+  return out;
+}
+
+struct Expect {
+  double in_band = 0.9;       // fraction of edges in [0.8, 4/3] L
+  double min_angle = 0;       // degrees
+  double hausdorff_L = 0.1;   // two-sided, as a fraction of L
+  double valence6 = 0.5;
+};
+
+// Runs remesh and checks everything the issue asks: topology, polylines, corners, quality.
+Mesh remesh_and_check(const Mesh& in, double L, const Expect& e, double feature_angle = 60) {
+  RemeshParams p;
+  p.target_edge_length = L;
+  p.feature_angle_deg = feature_angle;
+  Mesh out;
+  nuc::RemeshReport rep;
+  const Status st = nuc::remesh(in, p, out, &rep);
+  REQUIRE_MESSAGE(st.ok(), st.message);
+  REQUIRE(nuc::validate(out).ok());
+  for (Index f = 0; f < out.num_faces(); ++f) REQUIRE(out.face_size(f) == 3);
+  const nuc::Topology ti = topology_of(in), to = topology_of(out);
+  CHECK(to.components == ti.components);
+  CHECK(to.boundary_loops == ti.boundary_loops);
+  CHECK(to.genus == ti.genus);
+  CHECK(to.isolated_vertices == 0);
+  // polylines: boundaries always, sharp edges when enabled
+  const EdgeSets ei = classify_edges(in, feature_angle > 0 ? feature_angle : 180);
+  const EdgeSets eo = classify_edges(out, feature_angle > 0 ? feature_angle : 180);
+  const double diag = (in.bounds().max() - in.bounds().min()).norm();
+  check_polylines(ei.boundary, eo.boundary, 1e-9 * diag, "boundary");
+  if (feature_angle > 0) check_polylines(ei.sharp, eo.sharp, 1e-9 * diag, "sharp edges");
+  if (feature_angle > 0)
+    for (const Vec3& c : corners_of(in, feature_angle)) CHECK_MESSAGE(has_vertex_at(out, c), "corner " << c.transpose() << " lost");
+  const MeshQuality q = nuc::mesh_quality(out, L, &in, 20000);
+  INFO("faces " << q.faces << " in_band " << q.in_band << " min angle " << q.min_angle_deg << " below30 " << q.below_30
+                << " valence6 " << q.valence6 << " hausdorff/L " << q.hausdorff() * q.bbox_diagonal / L
+                << " mean " << q.edge_mean << " cv " << q.edge_cv);
+  CHECK(q.in_band >= e.in_band);
+  CHECK(q.min_angle_deg >= e.min_angle);
+  CHECK(q.valence6 >= e.valence6);
+  CHECK(q.hausdorff() * q.bbox_diagonal <= e.hausdorff_L * L);
+  CHECK(q.edge_mean > 0.85);
+  CHECK(q.edge_mean < 1.15);
+  // the face count follows the area: about area / (sqrt(3)/4 L^2)
+  const double expect_faces = in.area() / (std::sqrt(3.0) / 4 * L * L);
+  CHECK(q.faces > 0.6 * expect_faces);
+  CHECK(q.faces < 1.4 * expect_faces);
+  return out;
+}
+
+// A subdivided cube [-1,1]^3, n x n quads per side.
+Mesh cube(int n) {
+  Mesh m;
+  auto id_of = [&](const Vec3& p) {
+    for (Index i = 0; i < m.num_vertices(); ++i)
+      if ((m.positions[i] - p).norm() < 1e-12) return i;
+    return m.add_vertex(p);
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = -1; side <= 1; side += 2) {
+      const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      auto pt = [&](int i, int j) {
+        Vec3 p;
+        p[axis] = side; p[u] = -1 + 2.0 * i / n; p[v] = -1 + 2.0 * j / n;
+        return id_of(p);
+      };
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          if (side > 0) m.add_face({pt(i, j), pt(i + 1, j), pt(i + 1, j + 1), pt(i, j + 1)});
+          else m.add_face({pt(i, j), pt(i, j + 1), pt(i + 1, j + 1), pt(i + 1, j)});
+        }
+    }
+  return m;
+}
+
+// Polar disk of radius 1 (nr rings, ns sectors) on a gentle saddle, with two holes cut out
+// as annular sectors (each hole boundary has four 90-degree corners; the rim is round).
+Mesh disk_with_holes(int nr, int ns) {
+  Mesh m;
+  auto z = [](double x, double y) { return 0.15 * (x * x - y * y); };
+  m.add_vertex(Vec3(0, 0, 0));
+  for (int i = 1; i <= nr; ++i)
+    for (int j = 0; j < ns; ++j) {
+      const double r = double(i) / nr, a = 2 * kPi * j / ns;
+      m.add_vertex(Vec3(r * std::cos(a), r * std::sin(a), z(r * std::cos(a), r * std::sin(a))));
+    }
+  auto id = [&](int i, int j) { return i == 0 ? Index(0) : Index(1 + (i - 1) * ns + (j % ns)); };
+  auto hole = [&](int i, int j) {  // face in ring band i (between rings i and i+1), sector j
+    return (i >= nr / 2 && i < nr / 2 + 2 && j >= 2 && j < ns / 5) ||
+           (i >= nr / 3 && i < nr / 3 + 3 && j >= ns / 2 && j < ns / 2 + ns / 6);
+  };
+  for (int j = 0; j < ns; ++j) m.add_face({id(0, 0), id(1, j), id(1, j + 1)});
+  for (int i = 1; i < nr; ++i)
+    for (int j = 0; j < ns; ++j)
+      if (!hole(i, j)) m.add_face({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  // drop vertices no face uses (none here, but keep the mesh clean if the holes change)
+  return m;
+}
+
+// An open sheet folded by 90 degrees along x = 1: a crease meeting the boundary at both
+// ends (fandisk-like: a feature line ending on a boundary), rectangular rim with corners.
+Mesh folded_sheet(int nx, int ny) {
+  return nuctest::grid(nx, ny, 2.0, 1.0, true, [](double, double) { return 0.0; });
+}
+Mesh fold(const Mesh& flat) {
+  Mesh m = flat;
+  for (Vec3& p : m.positions) {
+    if (p.x() > 1) { const double t = p.x() - 1; p = Vec3(1, p.y(), t); }
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_SUITE("remesh") {
+
+TEST_CASE("remesh: sphere keeps genus 0 and meets the quality bounds") {
+  const Mesh in = nuctest::sphere(32, 16);
+  Expect e;
+  e.min_angle = 25;
+  e.in_band = 0.92;
+  e.valence6 = 0.6;
+  e.hausdorff_L = 0.05;
+  remesh_and_check(in, 0.12, e);
+}
+
+TEST_CASE("remesh: torus (quads) keeps genus 1") {
+  const Mesh in = nuctest::torus(48, 16);
+  Expect e;
+  e.min_angle = 25;
+  e.in_band = 0.92;
+  e.valence6 = 0.6;
+  e.hausdorff_L = 0.05;
+  remesh_and_check(in, 0.06, e);
+}
+
+TEST_CASE("remesh: coarsening a fine sphere") {
+  const Mesh in = nuctest::sphere(64, 32);
+  Expect e;
+  e.min_angle = 25;
+  e.in_band = 0.92;
+  e.hausdorff_L = 0.05;
+  remesh_and_check(in, 0.2, e);
+}
+
+TEST_CASE("remesh: open disk with two holes keeps its boundary loops and corners") {
+  const Mesh in = disk_with_holes(16, 48);
+  const nuc::Topology t = topology_of(in);
+  REQUIRE(t.boundary_loops == 3);
+  Expect e;
+  e.min_angle = 15;
+  e.hausdorff_L = 0.05;
+  remesh_and_check(in, 0.06, e);
+}
+
+TEST_CASE("remesh: cube keeps its 12 sharp edges and 8 corners") {
+  const Mesh in = cube(6);
+  Expect e;
+  e.min_angle = 20;
+  e.hausdorff_L = 1e-6;  // planar faces, exact edges: nothing to lose
+  e.valence6 = 0.5;
+  const Mesh out = remesh_and_check(in, 0.2, e);
+  const EdgeSets eo = classify_edges(out, 60);
+  CHECK(eo.boundary.empty());
+  // all output vertices on the cube surface
+  for (const Vec3& p : out.positions) CHECK(std::abs(p.cwiseAbs().maxCoeff() - 1) < 1e-9);
+}
+
+TEST_CASE("remesh: a crease meeting the boundary (fandisk-like)") {
+  const Mesh in = fold(folded_sheet(20, 10));
+  Expect e;
+  e.min_angle = 20;
+  e.hausdorff_L = 1e-6;
+  remesh_and_check(in, 0.07, e);
+  SUBCASE("coarser than the input") { remesh_and_check(in, 0.15, e); }
+}
+
+TEST_CASE("remesh: feature_angle 0 disables features but keeps boundaries") {
+  const Mesh in = fold(folded_sheet(20, 10));
+  RemeshParams p;
+  p.target_edge_length = 0.1;
+  p.feature_angle_deg = 0;
+  Mesh out;
+  REQUIRE(nuc::remesh(in, p, out).ok());
+  const nuc::Topology ti = topology_of(in), to = topology_of(out);
+  CHECK(to.boundary_loops == ti.boundary_loops);
+  CHECK(to.genus == ti.genus);
+  const EdgeSets ei = classify_edges(in, 180), eo = classify_edges(out, 180);
+  check_polylines(ei.boundary, eo.boundary, 1e-9, "boundary");
+}
+
+TEST_CASE("remesh: deterministic") {
+  const Mesh in = nuctest::torus(32, 12);
+  RemeshParams p;
+  p.target_edge_length = 0.08;
+  Mesh a, b;
+  REQUIRE(nuc::remesh(in, p, a).ok());
+  REQUIRE(nuc::remesh(in, p, b).ok());
+  REQUIRE(a.num_vertices() == b.num_vertices());
+  CHECK(a.face_indices == b.face_indices);
+  bool same = true;
+  for (Index i = 0; i < a.num_vertices(); ++i) same = same && a.positions[i] == b.positions[i];
+  CHECK(same);
+}
+
+TEST_CASE("remesh: input is not modified and iterations = 0 returns the triangulated input") {
+  const Mesh in = nuctest::torus(16, 8);
+  const Mesh copy = in;
+  RemeshParams p;
+  p.target_edge_length = 0.1;
+  p.iterations = 0;
+  Mesh out;
+  REQUIRE(nuc::remesh(in, p, out).ok());
+  CHECK(in.positions == copy.positions);
+  CHECK(in.face_indices == copy.face_indices);
+  CHECK(out.num_faces() == 2 * in.num_faces());
+  CHECK(out.positions == in.positions);
+}
+
+TEST_CASE("remesh: bad parameters fail before any work, naming the parameter") {
+  const Mesh in = nuctest::sphere(8, 4);
+  Mesh out;
+  RemeshParams p;
+  for (double L : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    p.target_edge_length = L;
+    const Status st = nuc::remesh(in, p, out);
+    CHECK(st.code == Code::invalid_argument);
+    CHECK(st.message.find("target_edge_length") != std::string::npos);
+  }
+  p.target_edge_length = 0.1;
+  p.iterations = -1;
+  CHECK(nuc::remesh(in, p, out).code == Code::invalid_argument);
+  p.iterations = 10;
+  p.feature_angle_deg = 200;
+  CHECK(nuc::remesh(in, p, out).code == Code::invalid_argument);
+  p.feature_angle_deg = 60;
+  // a tiny L would need ~1e12 faces: refused by the budget estimate at once
+  p.target_edge_length = 1e-5;
+  Status st = nuc::remesh(in, p, out);
+  CHECK(st.code == Code::budget_exceeded);
+  CHECK(st.message.find("max_faces") != std::string::npos);
+  p.target_edge_length = 0.05;
+  p.max_faces = 100;
+  CHECK(nuc::remesh(in, p, out).code == Code::budget_exceeded);
+}
+
+TEST_CASE("remesh: invalid meshes are refused with the validation message") {
+  Mesh m;  // three triangles on one edge
+  m.add_vertex(Vec3(0, 0, 0)); m.add_vertex(Vec3(1, 0, 0));
+  m.add_vertex(Vec3(0, 1, 0)); m.add_vertex(Vec3(0, -1, 0)); m.add_vertex(Vec3(0, 0, 1));
+  m.add_face({0, 1, 2}); m.add_face({1, 0, 3}); m.add_face({0, 1, 4});
+  RemeshParams p;
+  p.target_edge_length = 0.2;
+  Mesh out;
+  Status st = nuc::remesh(m, p, out);
+  CHECK(st.code == Code::invalid_mesh);
+  CHECK(st.message.find("non-manifold") != std::string::npos);
+  Mesh empty;
+  st = nuc::remesh(empty, p, out);
+  CHECK(st.code == Code::invalid_mesh);
+}
+
+TEST_CASE("remesh: progress callback can cancel") {
+  const Mesh in = nuctest::sphere(16, 8);
+  RemeshParams p;
+  p.target_edge_length = 0.2;
+  int calls = 0;
+  p.progress = [&](const char*, double) { return ++calls < 3; };
+  Mesh out;
+  CHECK(nuc::remesh(in, p, out).code == Code::cancelled);
+  CHECK(calls == 3);
+}
+
+TEST_CASE("mesh_quality: figures of a known grid") {
+  const Mesh g = nuctest::flat_grid(10, 10, true);  // right isosceles triangles, legs 0.1
+  const MeshQuality q = nuc::mesh_quality(g, 0.1, &g, 1000);
+  CHECK(q.faces == 200);
+  CHECK(q.edges == 320);
+  CHECK(q.in_band == doctest::Approx(220.0 / 320.0));
+  CHECK(q.min_angle_deg == doctest::Approx(45));
+  CHECK(q.max_angle_deg == doctest::Approx(90));
+  CHECK(q.below_30 == 0);
+  CHECK(q.edge_min == doctest::Approx(1));
+  CHECK(q.edge_max == doctest::Approx(std::sqrt(2.0)));
+  CHECK(q.edge_mean == doctest::Approx((220 + 100 * std::sqrt(2.0)) / 320));
+  // interior vertices of this grid have valence 6 (4 axis + 2 diagonal neighbours)
+  CHECK(q.interior_vertices == 81);
+  CHECK(q.valence6 == doctest::Approx(1));
+  CHECK(q.hausdorff() == doctest::Approx(0).epsilon(1e-12));
+  Mesh lifted = g;
+  for (Vec3& p : lifted.positions) p.z() += 0.01;
+  const MeshQuality q2 = nuc::mesh_quality(lifted, 0.1, &g, 1000);
+  CHECK(q2.hausdorff_mesh_to_ref * q2.bbox_diagonal == doctest::Approx(0.01));
+  CHECK(q2.hausdorff_ref_to_mesh * q2.bbox_diagonal == doctest::Approx(0.01));
+}
+
+}  // TEST_SUITE

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds nuc (library, CLI, tests) and runs every test.
+# Usage: tools/test.sh [build-dir]        (NUC_SANITIZE=1 for ASan + UBSan)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tools/deps.sh
+build=${1:-build}
+san=${NUC_SANITIZE:-0}
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=$([ "$san" = 1 ] && echo RelWithDebInfo || echo Release) \
+      -DNUC_SANITIZE=$([ "$san" = 1 ] && echo ON || echo OFF) >/dev/null
+cmake --build "$build" -j"$(nproc)"
+cd "$build" && ctest --output-on-failure
