@@ -22,29 +22,48 @@ endif()
 
 include(GNUInstallDirs)
 
-# The library: nuc_c.cpp is the one translation unit holding the implementation.
+# Determinism across CPUs: g++ fuses a*b+c into one FMA where the target has one (aarch64,
+# armhf with VFPv4) and clang does within expressions; x86-64 without -march has none. Fused
+# and unfused results differ in the last bit, so contraction is off for everything built here.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
+
+# The library: nuc_c.cpp is the one translation unit holding the implementation. It is
+# compiled once (position-independent, hidden visibility) into both libnuc.a and libnuc.so.
 set(NUC_PUBLIC_HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/nuc.hpp ${CMAKE_CURRENT_SOURCE_DIR}/nuc_c.h)
+add_library(nuc_objects OBJECT nuc_c.cpp)
+set_target_properties(nuc_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_definitions(nuc_objects PRIVATE NUC_BUILDING_SHARED)
+target_include_directories(nuc_objects SYSTEM PRIVATE ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(nuc_objects PRIVATE Eigen3::Eigen)
+target_compile_options(nuc_objects PRIVATE -Wall -Wextra)
+add_library(nuc_static STATIC $<TARGET_OBJECTS:nuc_objects>)
+add_library(nuc_shared SHARED $<TARGET_OBJECTS:nuc_objects>)
+set_target_properties(nuc_shared PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# Export only nuc_* (tools/embedding.sh checks with nm -D): without the map, g++ exports
+# every std:: template instantiation as a weak symbol.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT APPLE AND NOT WIN32)
+  target_link_options(nuc_shared PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/nuc_c.map")
+  set_target_properties(nuc_shared PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nuc_c.map)
+endif()
 foreach(kind static shared)
-  if(kind STREQUAL static)
-    add_library(nuc_${kind} STATIC nuc_c.cpp)
-  else()
-    add_library(nuc_${kind} SHARED nuc_c.cpp)
-    set_target_properties(nuc_${kind} PROPERTIES
-      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
-      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-    target_compile_definitions(nuc_${kind} PRIVATE NUC_BUILDING_SHARED)
-  endif()
-  set_target_properties(nuc_${kind} PROPERTIES OUTPUT_NAME nuc POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(nuc_${kind} PROPERTIES OUTPUT_NAME nuc LINKER_LANGUAGE CXX)
   target_include_directories(nuc_${kind} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_include_directories(nuc_${kind} SYSTEM PUBLIC $<BUILD_INTERFACE:${NANOFLANN_INCLUDE_DIR}>)
   target_link_libraries(nuc_${kind} PUBLIC Eigen3::Eigen)
-  target_compile_options(nuc_${kind} PRIVATE -Wall -Wextra)
 endforeach()
 add_library(nuc::nuc ALIAS nuc_static)
 
 if(NUC_BUILD_CLI)
-  file(GLOB NUC_CLI_SOURCES CONFIGURE_DEPENDS examples/cli/*.cpp)
+  # one file per subcommand (registered in examples/cli/commands.hpp)
+  set(NUC_CLI_SOURCES
+    examples/cli/main.cpp
+    examples/cli/cmd_info.cpp
+    examples/cli/cmd_skeleton.cpp
+  )
   add_executable(nuc_cli ${NUC_CLI_SOURCES})
   set_target_properties(nuc_cli PROPERTIES OUTPUT_NAME nuc)
   target_link_libraries(nuc_cli PRIVATE nuc_static)
@@ -54,7 +73,12 @@ endif()
 if(NUC_BUILD_TESTS)
   enable_testing()
   find_path(DOCTEST_INCLUDE_DIR doctest/doctest.h REQUIRED)
-  file(GLOB NUC_TEST_SOURCES CONFIGURE_DEPENDS tests/test_*.cpp)
+  # few translation units: Eigen is slow to compile
+  set(NUC_TEST_SOURCES
+    tests/test_mesh.cpp
+    tests/test_skeleton.cpp
+    tests/test_io.cpp
+  )
   add_executable(nuc_tests tests/main.cpp ${NUC_TEST_SOURCES})
   target_include_directories(nuc_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
   target_link_libraries(nuc_tests PRIVATE nuc_static)
@@ -94,5 +118,7 @@ if(NOT TARGET nuc::nuc)\n  add_library(nuc::nuc INTERFACE IMPORTED)\n  set_targe
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/nucConfigVersion.cmake COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/nucConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/nucConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/nuc)
+# nuc.pc finds its prefix from its own location, so `cmake --install --prefix DIR` works too.
+file(RELATIVE_PATH NUC_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
 configure_file(nuc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/nuc.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/nuc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -31,8 +31,11 @@ nuc_status record(std::string* slot, const nuc::Status& st) {
 }
 
 // Runs f, mapping any escaping exception to a status (and a message when we have a slot).
+// Built with -fno-exceptions (firmware; needs NUC_NO_NANOFLANN, see nuc.hpp) there is
+// nothing to catch: libstdc++ then aborts on allocation failure instead of throwing.
 template <class F>
 nuc_status guard(std::string* slot, F&& f) noexcept {
+#if defined(__cpp_exceptions) || defined(__EXCEPTIONS) || defined(_CPPUNWIND)
   try {
     return f();
   } catch (const std::bad_alloc&) {
@@ -45,6 +48,20 @@ nuc_status guard(std::string* slot, F&& f) noexcept {
     if (slot) try { *slot = "internal error"; } catch (...) {}
     return NUC_ERROR_INTERNAL;
   }
+#else
+  (void)slot;
+  return f();
+#endif
+}
+
+// An argument check before the guard: records msg without letting bad_alloc escape.
+nuc_status fail(std::string& slot, nuc_status code, const char* msg) noexcept {
+#if defined(__cpp_exceptions) || defined(__EXCEPTIONS) || defined(_CPPUNWIND)
+  try { slot = msg; } catch (...) {}
+#else
+  slot = msg;
+#endif
+  return code;
 }
 
 // Copies n elements to a caller buffer following the size-query convention.
@@ -157,7 +174,7 @@ nuc_status nuc_mesh_set_repaired(nuc_mesh* m, const double* xyz, size_t nv, cons
 
 nuc_status nuc_mesh_load(nuc_mesh* m, const char* path) {
   if (!m) return NUC_ERROR_NULL_POINTER;
-  if (!path) { m->last_error = "null path"; return NUC_ERROR_NULL_POINTER; }
+  if (!path) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null path");
   return guard(&m->last_error, [&] {
     nuc::Mesh tmp;
     nuc::Status st = nuc::read_mesh(path, tmp);
@@ -170,7 +187,7 @@ nuc_status nuc_mesh_load(nuc_mesh* m, const char* path) {
 nuc_status nuc_mesh_save(const nuc_mesh* cm, const char* path) {
   if (!cm) return NUC_ERROR_NULL_POINTER;
   nuc_mesh* m = const_cast<nuc_mesh*>(cm);  // the message slot is not part of the mesh value
-  if (!path) { m->last_error = "null path"; return NUC_ERROR_NULL_POINTER; }
+  if (!path) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null path");
   return guard(&m->last_error, [&] { return record(&m->last_error, nuc::write_mesh(path, m->mesh)); });
 }
 
@@ -231,6 +248,73 @@ void nuc_repair_params_default(nuc_repair_params* p) {
   p->orient = d.orient; p->drop_unreferenced = d.drop_unreferenced; p->drop_non_finite = d.drop_non_finite;
 }
 
+nuc_status nuc_mesh_validate_arrays(nuc_mesh* m, const double* xyz, size_t nv, const int32_t* idx, size_t nf,
+                                    const int32_t* sizes, int32_t fixed, nuc_mesh_problem* out, size_t capacity,
+                                    size_t* count) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!count) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null count");
+  *count = 0;
+  return guard(&m->last_error, [&] {
+    nuc::Mesh tmp;
+    std::string err;
+    if (!build_mesh(xyz, nv, idx, nf, sizes, fixed, tmp, err)) {
+      m->last_error = err;
+      return (nv > 0 && !xyz) || (nf > 0 && !idx) ? NUC_ERROR_NULL_POINTER : NUC_ERROR_INVALID_ARGUMENT;
+    }
+    const nuc::ValidationReport rep = nuc::validate(tmp);
+    *count = rep.total;
+    std::string msg;
+    for (size_t i = 0; i < rep.problems.size(); ++i) {
+      if (out && i < capacity) {
+        out[i].kind = int32_t(rep.problems[i].kind);
+        out[i].element = rep.problems[i].element;
+      }
+      if (i) msg += '\n';
+      msg += rep.problems[i].message;
+    }
+    if (rep.total > rep.problems.size()) msg += "\n(and " + std::to_string(rep.total - rep.problems.size()) + " more)";
+    m->last_error = msg;
+    return rep.ok() ? NUC_OK : NUC_ERROR_INVALID_MESH;
+  });
+}
+
+const char* nuc_problem_kind_string(int32_t kind) {
+  if (kind < 0 || kind > int32_t(nuc::ProblemKind::too_large)) return "unknown";
+  return nuc::problem_kind_name(static_cast<nuc::ProblemKind>(kind));
+}
+
+nuc_status nuc_subdivide(nuc_mesh* m, nuc_mesh* out) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!out) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null output mesh");
+  return guard(&m->last_error, [&] {
+    nuc::Mesh q;
+    const nuc::Status st = nuc::subdivide(m->mesh, q);
+    if (st.ok()) { out->mesh = std::move(q); if (out != m) out->last_error.clear(); }
+    return record(&m->last_error, st);
+  });
+}
+
+nuc_status nuc_mesh_copy(const nuc_mesh* src, nuc_mesh* dst) {
+  if (!src || !dst) return NUC_ERROR_NULL_POINTER;
+  if (src == dst) return NUC_OK;
+  return guard(&dst->last_error, [&] { dst->mesh = src->mesh; dst->last_error.clear(); return NUC_OK; });
+}
+
+nuc_status nuc_mesh_area_bounds(const nuc_mesh* cm, double* area, double* b) {
+  if (!cm) return NUC_ERROR_NULL_POINTER;
+  nuc_mesh* m = const_cast<nuc_mesh*>(cm);
+  return guard(&m->last_error, [&] {
+    if (m->mesh.empty()) { m->last_error = "empty mesh"; return NUC_ERROR_INVALID_MESH; }
+    if (area) *area = m->mesh.area();
+    if (b) {
+      const Eigen::AlignedBox3d box = m->mesh.bounds();
+      for (int k = 0; k < 3; ++k) { b[k] = box.min()[k]; b[3 + k] = box.max()[k]; }
+    }
+    m->last_error.clear();
+    return NUC_OK;
+  });
+}
+
 // ---- path ----------------------------------------------------------------------
 nuc_status nuc_path_create(nuc_path** out) {
   if (!out) return NUC_ERROR_NULL_POINTER;
@@ -276,25 +360,71 @@ nuc_status nuc_path_get_segments(const nuc_path* p, size_t* out, size_t capacity
 }
 
 nuc_status nuc_path_set(nuc_path* p, const double* w, size_t n) {
+  const size_t off[2] = {0, n};
+  return nuc_path_set_segments(p, w, n, off, 2);
+}
+
+nuc_status nuc_path_set_segments(nuc_path* p, const double* w, size_t n, const size_t* off, size_t noff) {
   if (!p) return NUC_ERROR_NULL_POINTER;
-  if (n > 0 && !w) { p->last_error = "null waypoint array with a non-zero count"; return NUC_ERROR_NULL_POINTER; }
+  if (n > 0 && !w) return fail(p->last_error, NUC_ERROR_NULL_POINTER, "null waypoint array with a non-zero count");
+  if (!off) return fail(p->last_error, NUC_ERROR_NULL_POINTER, "null segment offsets");
   return guard(&p->last_error, [&] {
+    if (n > size_t(std::numeric_limits<int32_t>::max())) {
+      p->last_error = "too many waypoints (limit 2^31 - 1)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    if (noff < 2 || off[0] != 0 || off[noff - 1] != n) {
+      p->last_error = "segment offsets must start at 0 and end at the waypoint count " + std::to_string(n);
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    for (size_t s = 1; s < noff; ++s)
+      if (off[s] < off[s - 1]) {
+        p->last_error = "segment offset " + std::to_string(s) + " is smaller than the one before";
+        return NUC_ERROR_INVALID_ARGUMENT;
+      }
     nuc::Path path;
     path.waypoints.resize(n);
     for (size_t i = 0; i < n; ++i) {
       nuc::Waypoint& wp = path.waypoints[i];
       wp.position = nuc::Vec3(w[6 * i], w[6 * i + 1], w[6 * i + 2]);
       wp.normal = nuc::Vec3(w[6 * i + 3], w[6 * i + 4], w[6 * i + 5]);
-      if (!nuc::finite3(wp.position) || !nuc::finite3(wp.normal) || !(wp.normal.norm() > 0)) {
-        p->last_error = "waypoint " + std::to_string(i) + " has a non-finite position or a zero/non-finite normal";
+      // (0,0,0) is kept: it means "no normal, take the surface's" (as in path CSV files)
+      if (!nuc::finite3(wp.position) || !nuc::finite3(wp.normal)) {
+        p->last_error = "waypoint " + std::to_string(i) + " has a non-finite coordinate";
         return NUC_ERROR_INVALID_ARGUMENT;
       }
-      wp.normal.normalize();
+      if (wp.normal.squaredNorm() > 0) wp.normal.normalize();
     }
-    path.end_segment();
+    // end_segment() reads waypoints.size(): close segments only once all are in place
+    path.segment_offsets.assign(1, 0);
+    for (size_t s = 1; s < noff; ++s)
+      if (off[s] > size_t(path.segment_offsets.back())) path.segment_offsets.push_back(nuc::Index(off[s]));
     p->path = std::move(path);
     p->last_error.clear();
     return NUC_OK;
+  });
+}
+
+double nuc_path_length(const nuc_path* p) {
+  if (!p) return 0;
+  return p->path.length();  // no allocation: cannot throw
+}
+
+nuc_status nuc_path_save_csv(const nuc_path* cp, const char* file) {
+  if (!cp) return NUC_ERROR_NULL_POINTER;
+  nuc_path* p = const_cast<nuc_path*>(cp);  // the message slot is not part of the path value
+  if (!file) return fail(p->last_error, NUC_ERROR_NULL_POINTER, "null file name");
+  return guard(&p->last_error, [&] { return record(&p->last_error, nuc::write_path_csv(file, p->path)); });
+}
+
+nuc_status nuc_path_load_csv(nuc_path* p, const char* file) {
+  if (!p) return NUC_ERROR_NULL_POINTER;
+  if (!file) return fail(p->last_error, NUC_ERROR_NULL_POINTER, "null file name");
+  return guard(&p->last_error, [&] {
+    nuc::Path path;
+    const nuc::Status st = nuc::read_path_csv(file, path);
+    if (st.ok()) p->path = std::move(path);
+    return record(&p->last_error, st);
   });
 }
 
@@ -308,7 +438,7 @@ void nuc_skeleton_params_default(nuc_skeleton_params* p) {
 
 nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path* out) {
   if (!m) return NUC_ERROR_NULL_POINTER;
-  if (!out) { m->last_error = "null output path"; return NUC_ERROR_NULL_POINTER; }
+  if (!out) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null output path");
   return guard(&m->last_error, [&] {
     nuc_skeleton_params p;
     nuc_skeleton_params_default(&p);

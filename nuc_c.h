@@ -115,6 +115,44 @@ NUC_API nuc_status nuc_mesh_set_repaired(nuc_mesh* mesh, const double* xyz, size
                                          int32_t fixed_face_size, const nuc_repair_params* params,
                                          const char** report_out);
 
+/* Validation problem kinds: values are fixed forever. */
+typedef enum nuc_problem_kind {
+  NUC_PROBLEM_EMPTY_MESH = 0,
+  NUC_PROBLEM_BAD_INDEX = 1,
+  NUC_PROBLEM_NON_FINITE_COORDINATE = 2,
+  NUC_PROBLEM_DEGENERATE_FACE = 3,
+  NUC_PROBLEM_DUPLICATE_FACE = 4,
+  NUC_PROBLEM_NON_MANIFOLD_EDGE = 5,
+  NUC_PROBLEM_NON_MANIFOLD_VERTEX = 6,
+  NUC_PROBLEM_INCONSISTENT_ORIENTATION = 7,
+  NUC_PROBLEM_TOO_LARGE = 8
+} nuc_problem_kind;
+typedef struct nuc_mesh_problem {
+  int32_t kind;    /* nuc_problem_kind */
+  int32_t element; /* the face or vertex the problem is about (the kind decides which), -1 if none */
+} nuc_mesh_problem;
+/** Checks raw arrays without storing them (the arrays as for nuc_mesh_set). Writes up to
+ *  `capacity` problems to `out` (may be NULL) and the total number found to *count.
+ *  @return NUC_OK if the mesh is valid; NUC_ERROR_INVALID_MESH if not, with every listed
+ *  problem (at most 100), one per line, in nuc_mesh_last_error(report_on); bad arguments as
+ *  for nuc_mesh_set. `report_on` only receives the message: its mesh is not changed. */
+NUC_API nuc_status nuc_mesh_validate_arrays(nuc_mesh* report_on, const double* xyz, size_t num_vertices,
+                                            const int32_t* indices, size_t num_faces, const int32_t* face_sizes,
+                                            int32_t fixed_face_size, nuc_mesh_problem* out, size_t capacity,
+                                            size_t* count);
+/** Static name of a problem kind ("bad index", ...; "unknown" otherwise). */
+NUC_API const char* nuc_problem_kind_string(int32_t kind);
+
+/** Edge subdivision (paper Eq. 1): every n-gon becomes n quads; quad k of face f is face
+ *  (sum of the sizes of faces before f) + k of `out`. `out` may be `mesh` itself. Errors
+ *  are reported on `mesh`. */
+NUC_API nuc_status nuc_subdivide(nuc_mesh* mesh, nuc_mesh* out);
+/** Copies `src` into `dst` (both valid handles). */
+NUC_API nuc_status nuc_mesh_copy(const nuc_mesh* src, nuc_mesh* dst);
+/** Surface area (sum of polygon areas, Newell) and axis-aligned bounds (6 doubles:
+ *  min x, y, z, max x, y, z; may be NULL). Fails on an empty mesh. */
+NUC_API nuc_status nuc_mesh_area_bounds(const nuc_mesh* mesh, double* out_area, double* out_bounds6);
+
 /* ---- Path ---------------------------------------------------------------------- */
 typedef struct nuc_path nuc_path;
 
@@ -131,6 +169,17 @@ NUC_API nuc_status nuc_path_get_subfacets(const nuc_path* path, int32_t* out, si
 NUC_API nuc_status nuc_path_get_segments(const nuc_path* path, size_t* out, size_t capacity, size_t* count);
 /** Replaces the path by waypoints (6 doubles each) in one segment. */
 NUC_API nuc_status nuc_path_set(nuc_path* path, const double* waypoints, size_t count);
+/** Replaces the path by waypoints in several segments: offsets holds num_offsets values
+ *  0 = off[0] <= off[1] <= ... <= off[num_offsets-1] = count (empty segments are dropped). */
+NUC_API nuc_status nuc_path_set_segments(nuc_path* path, const double* waypoints, size_t count,
+                                         const size_t* offsets, size_t num_offsets);
+/** Polyline length summed over segments (no jumps between segments); 0 for NULL. */
+NUC_API double nuc_path_length(const nuc_path* path);
+/** Path CSV: header x,y,z,nx,ny,nz, one waypoint a line, "# segment" between segments.
+ *  Loading also takes 3-column rows (normals then (0,0,0) = "use the surface's"). On a
+ *  failed load the path is unchanged and the message names the line. */
+NUC_API nuc_status nuc_path_save_csv(const nuc_path* path, const char* file);
+NUC_API nuc_status nuc_path_load_csv(nuc_path* path, const char* file);
 
 /* ---- Coverage skeleton --------------------------------------------------------- */
 typedef enum nuc_strategy { NUC_STRATEGY_PAPER = 0, NUC_STRATEGY_BREADTH_FIRST = 1 } nuc_strategy;

@@ -148,7 +148,13 @@ int main(void) {
         tris[3 * t + k] = 3 * t + k;
       }
     nuc_repair_params_default(&rp);
-    CHECK(nuc_mesh_set(mesh, soup, 12, tris, 4, NULL, 3) == NUC_ERROR_INVALID_MESH);
+    /* as a plain set the soup is 4 separate triangles (valid); the same corners shared by
+     * index make the duplicate visible to validation */
+    {
+      const int32_t shared_tris[6] = {0, 1, 2, 0, 1, 2};
+      CHECK(nuc_mesh_set(mesh, soup, 12, shared_tris, 2, NULL, 3) == NUC_ERROR_INVALID_MESH);
+      CHECK(strstr(nuc_mesh_last_error(mesh), "duplicate") != NULL);
+    }
     CHECK(nuc_mesh_set_repaired(mesh, soup, 12, tris, 4, NULL, 3, &rp, &report) == NUC_OK);
     CHECK(nuc_mesh_vertex_count(mesh) == 4);
     CHECK(nuc_mesh_face_count(mesh) == 2);

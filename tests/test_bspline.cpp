@@ -60,33 +60,44 @@ double brute_distance(const nuc::BSplineSurface& s, const nuc::Vec3& q, nuc::Vec
       const double d = (s.eval(uv).position - q).norm();
       if (d < best) { best = d; buv = uv; }
     }
-  for (const auto& L : s.trim_loops())
-    for (size_t e = 0; e < L.size(); ++e)
+  // the trimming loops: dense samples, then a ternary search on the best edge and
+  // its neighbours (the distance along one short edge is unimodal)
+  double bbest = 1e300;
+  nuc::Vec2 bbuv = lo;
+  for (const auto& L : s.trim_loops()) {
+    const size_t n = L.size();
+    size_t be = 0;
+    double bl = 1e300;
+    for (size_t e = 0; e < n; ++e)
       for (int k = 0; k < 40; ++k) {
-        const nuc::Vec2 uv = L[e] + (L[(e + 1) % L.size()] - L[e]) * (k / 40.0);
-        const double d = (s.eval(uv).position - q).norm();
-        if (d < best) { best = d; buv = uv; }
+        const double d = (s.eval(L[e] + (L[(e + 1) % n] - L[e]) * (k / 40.0)).position - q).norm();
+        if (d < bl) { bl = d; be = e; }
       }
+    for (size_t e : {(be + n - 1) % n, be, (be + 1) % n}) {
+      const nuc::Vec2 a = L[e], b = L[(e + 1) % n];
+      double t0 = 0, t1 = 1;
+      auto dist = [&](double t) { return (s.eval(a + t * (b - a)).position - q).norm(); };
+      for (int it = 0; it < 100; ++it) {
+        const double m1 = t0 + (t1 - t0) / 3, m2 = t1 - (t1 - t0) / 3;
+        if (dist(m1) < dist(m2)) t1 = m2; else t0 = m1;
+      }
+      const double d = dist(0.5 * (t0 + t1));
+      if (d < bbest) { bbest = d; bbuv = a + 0.5 * (t0 + t1) * (b - a); }
+    }
+  }
   double step = (hi - lo).maxCoeff() / G;
   while (step > 1e-13 * (hi - lo).maxCoeff()) {
     bool moved = false;
     for (int dir = 0; dir < 8; ++dir) {
       const double a = dir * kPi / 4;
       nuc::Vec2 uv = buv + step * nuc::Vec2(std::cos(a), std::sin(a));
-      if (!s.chart_contains(uv)) {
-        // allow sliding along the trim boundary: try the nearest in-domain point on the ray
-        double t0 = 0, t1 = 1;
-        for (int it = 0; it < 40; ++it) {
-          const double tm = 0.5 * (t0 + t1);
-          if (s.chart_contains(buv + tm * (uv - buv))) t0 = tm; else t1 = tm;
-        }
-        uv = buv + t0 * (uv - buv);
-      }
+      if (!s.chart_contains(uv)) continue;
       const double d = (s.eval(uv).position - q).norm();
       if (d < best) { best = d; buv = uv; moved = true; }
     }
     if (!moved) step *= 0.5;
   }
+  if (bbest < best) { best = bbest; buv = bbuv; }
   if (foot) *foot = s.eval(buv).position;
   return best;
 }

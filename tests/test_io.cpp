@@ -195,7 +195,13 @@ TEST_CASE("io: reduced precision writes fewer digits") {
 
 TEST_CASE("io: STL ascii and binary round trip; welding restores the vertex count") {
   Mesh m = nuctest::sphere(12, 8, 2.0);
-  for (Vec3& p : m.positions) p = p.cast<float>().cast<double>();  // binary STL stores floats
+  // binary STL stores floats. Round through a volatile: g++ 12.2 -O2 (SLP vectorizer)
+  // drops the double->float->double round trip of p.cast<float>().cast<double>().
+  for (Vec3& p : m.positions)
+    for (int k = 0; k < 3; ++k) {
+      volatile float f = float(p[k]);
+      p[k] = double(f);
+    }
   for (MeshFormat f : {MeshFormat::stl_ascii, MeshFormat::stl_binary}) {
     CAPTURE(nuc::mesh_format_name(f));
     const std::string s = write_str(m, f);

@@ -1,0 +1,122 @@
+/* Thread safety of the C ABI, meant to run under ThreadSanitizer (tools/embedding.sh):
+ * several threads, each with its own handles, run the same jobs at once, and every result
+ * must be bit-identical to the one computed first on the main thread. The library has no
+ * global mutable state, so TSan must report nothing.
+ *   cc -std=c11 -pthread c_threads.c -lnuc                                             */
+#include "nuc_c.h"
+
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { THREADS = 4, ROUNDS = 3, N = 12 };
+
+typedef struct job_result {
+  double* waypoints;
+  size_t count;
+  int ok;
+} job_result;
+
+static double grid_xyz[(N + 1) * (N + 1) * 3];
+static int32_t grid_quads[N * N * 4];
+static const char* mesh_file = NULL;
+
+static void make_grid(void) {
+  int i, j;
+  for (j = 0; j <= N; ++j)
+    for (i = 0; i <= N; ++i) {
+      double* p = grid_xyz + 3 * (j * (N + 1) + i);
+      p[0] = i; p[1] = j; p[2] = 0.05 * (i - N / 2) * (j - N / 2);
+    }
+  for (j = 0; j < N; ++j)
+    for (i = 0; i < N; ++i) {
+      int32_t* q = grid_quads + 4 * (j * N + i);
+      q[0] = j * (N + 1) + i; q[1] = q[0] + 1; q[2] = q[1] + N + 1; q[3] = q[0] + N + 1;
+    }
+}
+
+/* One job: mesh from arrays (or the file), subdivide, skeleton (both strategies), and the
+ * waypoints of the last one copied out. Every handle belongs to this call. */
+static job_result run_job(int variant) {
+  job_result r = {NULL, 0, 0};
+  nuc_mesh* mesh = NULL;
+  nuc_mesh* sub = NULL;
+  nuc_path* path = NULL;
+  nuc_skeleton_params sp;
+  nuc_topology topo;
+  size_t n = 0;
+  if (nuc_mesh_create(&mesh) != NUC_OK || nuc_mesh_create(&sub) != NUC_OK || nuc_path_create(&path) != NUC_OK)
+    goto done;
+  if (variant == 1 && mesh_file) {
+    if (nuc_mesh_load(mesh, mesh_file) != NUC_OK) goto done;
+  } else if (nuc_mesh_set(mesh, grid_xyz, (N + 1) * (N + 1), grid_quads, N * N, NULL, 4) != NUC_OK) {
+    goto done;
+  }
+  topo.struct_size = sizeof topo;
+  if (nuc_mesh_topology(mesh, &topo) != NUC_OK || topo.components != 1) goto done;
+  if (nuc_subdivide(mesh, sub) != NUC_OK) goto done;
+  nuc_skeleton_params_default(&sp);
+  if (nuc_skeleton(sub, &sp, path) != NUC_OK) goto done;
+  sp.strategy = variant == 2 ? NUC_STRATEGY_BREADTH_FIRST : NUC_STRATEGY_PAPER;
+  if (nuc_skeleton(mesh, &sp, path) != NUC_OK) goto done;
+  /* an error on this thread's handle must leave a message on this handle only */
+  if (nuc_mesh_load(sub, "/nonexistent/thread.obj") != NUC_ERROR_IO || !strstr(nuc_mesh_last_error(sub), "thread.obj"))
+    goto done;
+  nuc_path_get_waypoints(path, NULL, 0, &n);
+  r.waypoints = (double*)malloc((n ? n : 1) * sizeof(double));
+  if (!r.waypoints || nuc_path_get_waypoints(path, r.waypoints, n, &n) != NUC_OK) goto done;
+  r.count = n;
+  r.ok = 1;
+done:
+  nuc_path_destroy(path);
+  nuc_mesh_destroy(sub);
+  nuc_mesh_destroy(mesh);
+  return r;
+}
+
+static job_result reference[3];
+static int thread_failures[THREADS];
+
+static void* worker(void* arg) {
+  const int id = (int)(size_t)arg;
+  int round;
+  for (round = 0; round < ROUNDS; ++round) {
+    const int variant = (id + round) % 3;
+    job_result r = run_job(variant);
+    if (!r.ok || r.count != reference[variant].count ||
+        memcmp(r.waypoints, reference[variant].waypoints, r.count * sizeof(double)) != 0)
+      ++thread_failures[id];
+    free(r.waypoints);
+  }
+  return NULL;
+}
+
+int main(int argc, char** argv) {
+  pthread_t threads[THREADS];
+  int i, failures = 0, checks = 0;
+  mesh_file = argc > 1 ? argv[1] : NULL;
+  make_grid();
+  for (i = 0; i < 3; ++i) {
+    reference[i] = run_job(i);
+    ++checks;
+    if (!reference[i].ok) {
+      fprintf(stderr, "reference job %d failed\n", i);
+      ++failures;
+    }
+  }
+  for (i = 0; i < THREADS; ++i)
+    if (pthread_create(&threads[i], NULL, worker, (void*)(size_t)i) != 0) {
+      fprintf(stderr, "cannot start thread %d\n", i);
+      return 1;
+    }
+  for (i = 0; i < THREADS; ++i) {
+    pthread_join(threads[i], NULL);
+    checks += ROUNDS;
+    failures += thread_failures[i];
+    if (thread_failures[i]) fprintf(stderr, "thread %d: %d job(s) differ from the reference\n", i, thread_failures[i]);
+  }
+  for (i = 0; i < 3; ++i) free(reference[i].waypoints);
+  printf("%d passed, %d failed\n", checks - failures, failures);
+  return failures ? 1 : 0;
+}

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# Cross targets (issue 7): build the library, the C test and the unit tests for aarch64 and
+# 32-bit ARM hard-float Linux and run them under qemu-user; compare a pipeline's results
+# bit for bit between x86-64 and aarch64; build nuc_c.cpp for a bare-metal Cortex-M7
+# (arm-none-eabi, newlib) as an object, with and without exceptions, and report its size.
+# Usage: tools/cross.sh [work-dir]     (default: build-cross)
+#   NUC_CROSS_TESTS="doctest filter"   run only matching unit tests under qemu (-tc=...)
+#   NUC_CROSS_UNIT=0                    skip the unit tests (C tests and comparison only)
+# Cross builds are -O1 (qemu runs the code, speed does not matter). Debian 12 packages are
+# installed with apt-get if missing. Prints one line per step with its time.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+tools/deps.sh g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user gcc-arm-none-eabi \
+  libstdc++-arm-none-eabi-newlib
+W=${1:-build-cross}
+case "$W" in /*) ;; *) W="$ROOT/$W" ;; esac
+mkdir -p "$W/inc"
+SADDLE="$ROOT/../shared/data/remeshed_saddle.stl"
+T0=$SECONDS
+step_start=$SECONDS
+step() { echo "== cross: $1"; step_start=$SECONDS; }
+done_step() { echo "   ($(( SECONDS - step_start )) s)"; }
+
+# Header-only dependencies for the cross compilers: only the headers themselves, never the
+# host's /usr/include (its glibc headers are x86-64's).
+ln -sf /usr/include/nanoflann.hpp "$W/inc/nanoflann.hpp"
+ln -sfn /usr/include/doctest "$W/inc/doctest"
+
+# x86-64 reference for the bit-for-bit comparison (plain host build of the same program)
+step "x86-64 reference run of tests/c_determinism.c"
+mkdir -p "$W/x86_64"
+if [ ! -f "$W/x86_64/nuc_c.o" ] || [ nuc_c.cpp -nt "$W/x86_64/nuc_c.o" ] || [ nuc.hpp -nt "$W/x86_64/nuc_c.o" ]; then
+  g++ -std=c++17 -O1 -ffp-contract=off -I. -I/usr/include/eigen3 -isystem "$W/inc" -c nuc_c.cpp -o "$W/x86_64/nuc_c.o"
+fi
+gcc -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$W/x86_64/nuc_c.o" -lstdc++ -lm \
+    -o "$W/x86_64/c_determinism"
+"$W/x86_64/c_determinism" "$SADDLE" >"$W/x86_64/determinism.txt"
+done_step
+
+build_linux() {  # build_linux TRIPLE QEMU_CPU_NAME
+  local triple=$1 qemu=$2 dir="$W/$1"
+  step "$triple: configure and build (-O1): library, C test, unit tests"
+  cmake -S . -B "$dir" -DCMAKE_SYSTEM_NAME=Linux -DCMAKE_SYSTEM_PROCESSOR="${triple%%-*}" \
+        -DCMAKE_C_COMPILER="$triple-gcc" -DCMAKE_CXX_COMPILER="$triple-g++" \
+        -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DCMAKE_C_FLAGS_RELEASE=-O1 \
+        -DNANOFLANN_INCLUDE_DIR="$W/inc" -DDOCTEST_INCLUDE_DIR="$W/inc" -DNUC_BUILD_CLI=OFF \
+        -DCMAKE_CROSSCOMPILING_EMULATOR="qemu-$qemu;-L;/usr/$triple" >/dev/null
+  local targets="nuc_c_api_test nuc_shared"
+  [ "${NUC_CROSS_UNIT:-1}" = 1 ] && targets="$targets nuc_tests"
+  cmake --build "$dir" -j2 --target $targets
+  "$triple-gcc" -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$dir/libnuc.a" -lstdc++ -lm \
+      -o "$dir/c_determinism"
+  file -b "$dir/nuc_tests" | cut -d, -f1-2
+  done_step
+
+  step "$triple: tests under qemu-$qemu"
+  (cd "$dir" && "qemu-$qemu" -L "/usr/$triple" ./nuc_c_api_test)
+  local filter=()
+  [ -n "${NUC_CROSS_TESTS:-}" ] && filter=("-tc=$NUC_CROSS_TESTS")
+  if [ "${NUC_CROSS_UNIT:-1}" = 1 ]; then
+    local t=$SECONDS
+    (cd "$dir" && "qemu-$qemu" -L "/usr/$triple" ./nuc_tests "${filter[@]}" | tail -4)
+    echo "   unit tests under qemu: $(( SECONDS - t )) s"
+  fi
+  "qemu-$qemu" -L "/usr/$triple" "$dir/c_determinism" "$SADDLE" >"$dir/determinism.txt"
+  done_step
+}
+
+build_linux aarch64-linux-gnu aarch64
+build_linux arm-linux-gnueabihf arm
+
+step "bit-for-bit: x86-64 vs aarch64 vs armhf (tests/c_determinism.c)"
+cat "$W/x86_64/determinism.txt"
+cmp "$W/x86_64/determinism.txt" "$W/aarch64-linux-gnu/determinism.txt"
+echo "   aarch64: identical"
+if cmp -s "$W/x86_64/determinism.txt" "$W/arm-linux-gnueabihf/determinism.txt"; then
+  echo "   armhf: identical"
+else
+  echo "   armhf: differs (reported, not required):"; diff "$W/x86_64/determinism.txt" "$W/arm-linux-gnueabihf/determinism.txt" || true
+fi
+done_step
+
+step "bare metal: arm-none-eabi-g++ nuc_c.cpp for Cortex-M7 (newlib), object size"
+M7=(-std=c++17 -mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard -Os -ffunction-sections -fdata-sections
+    -ffp-contract=off -DNUC_NO_THREADS -DNDEBUG -I. -isystem /usr/include/eigen3 -isystem "$W/inc")
+arm-none-eabi-g++ "${M7[@]}" -fexceptions -c nuc_c.cpp -o "$W/nuc_c_m7.o"
+echo "   with exceptions:"
+arm-none-eabi-size "$W/nuc_c_m7.o"
+if arm-none-eabi-g++ "${M7[@]}" -fno-exceptions -fno-rtti -DNUC_NO_NANOFLANN -c nuc_c.cpp -o "$W/nuc_c_m7_noexc.o" \
+     2>"$W/noexc.log"; then
+  echo "   -fno-exceptions -fno-rtti -DNUC_NO_NANOFLANN:"
+  arm-none-eabi-size "$W/nuc_c_m7_noexc.o"
+else
+  echo "   -fno-exceptions -fno-rtti: does not compile:"; grep -m3 error "$W/noexc.log"; exit 1
+fi
+done_step
+
+echo "== cross: all checks passed in $(( SECONDS - T0 )) s"
