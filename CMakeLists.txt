@@ -63,6 +63,10 @@ if(NUC_BUILD_CLI)
     examples/cli/main.cpp
     examples/cli/cmd_info.cpp
     examples/cli/cmd_skeleton.cpp
+    examples/cli/cmd_convert.cpp
+    examples/cli/cmd_eval.cpp
+    examples/cli/cmd_surface.cpp
+    examples/cli/cmd_baseline.cpp
   )
   add_executable(nuc_cli ${NUC_CLI_SOURCES})
   set_target_properties(nuc_cli PROPERTIES OUTPUT_NAME nuc)
@@ -78,6 +82,8 @@ if(NUC_BUILD_TESTS)
     tests/test_mesh.cpp
     tests/test_skeleton.cpp
     tests/test_io.cpp
+    tests/test_surfaces.cpp
+    tests/test_metrics.cpp
   )
   add_executable(nuc_tests tests/main.cpp ${NUC_TEST_SOURCES})
   target_include_directories(nuc_tests PRIVATE ${DOCTEST_INCLUDE_DIR})

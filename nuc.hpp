@@ -48,6 +48,12 @@
 //   Edge subdivision (paper Eq. 1)
 //   Coverage skeleton (paper Step 2, Eqs. 2-4, Theorems 1-2)
 //   Surfaces: the one interface every downstream stage sees
+//   Analytic surfaces: saddles and the wok
+//   Mesh surfaces
+//   Built-in benchmark surfaces
+//   Contact model and coverage metrics (paper Sec. V-A, Table II)
+//   Incremental coverage (for the optimiser)
+//   Baselines: boustrophedon and spiral in the chart (paper Sec. V-A)
 //
 #ifndef NUC_HPP_INCLUDED
 #define NUC_HPP_INCLUDED
@@ -551,7 +557,511 @@ class Surface {
   virtual SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const {
     (void)uv; (void)du; (void)dv; return SurfacePoint{};
   }
+  /// Bounding box of the chart domain in (u, v); empty when there is no chart. The
+  /// baselines (65_baselines.hpp) lay their passes out in this box.
+  virtual Eigen::AlignedBox2d chart_bounds() const { return Eigen::AlignedBox2d(); }
 };
+
+// [SECTION] Analytic surfaces: saddles and the wok
+/// A height field z = f(x, y) over a chart domain centred at the origin: the square
+/// [-a, a]^2 or the disc x^2 + y^2 <= a^2. The chart is (u, v) = (x, y); the normal is
+/// the upward one, (-f_x, -f_y, 1) normalised. Lengths in metres (any unit works).
+///
+/// closest_point: Newton on |S(u,v) - q|^2 over the chart (exact Hessian, Gauss-Newton
+/// where it is not positive definite, backtracking), with the border handled
+/// separately: when the interior solution is outside the domain or the border is
+/// nearer (in x, y) than the interior foot point, the minimum over each border curve
+/// (1-D Newton from a coarse scan) competes; so a foot point may lie on the border curve.
+/// area: Gauss-Legendre quadrature of sqrt(1 + |grad f|^2) (relative error < 1e-12
+/// for the built-in surfaces). sample: uniform (x, y) in the domain kept with
+/// probability sqrt(1 + |grad f|^2) / max of it (rejection against the area element).
+class HeightFieldSurface : public Surface {
+ public:
+  enum class Domain { square, disc };
+  /// Height and its first and second derivatives at (x, y).
+  struct Jet { double f, fx, fy, fxx, fxy, fyy; };
+  virtual Jet jet(double x, double y) const = 0;
+
+  Domain domain() const { return domain_; }
+  double half_width() const { return a_; }
+
+  std::string name() const override { return name_; }
+  SurfacePoint closest_point(const Vec3& q) const override;
+  void sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const override;
+  double area() const override { return area_; }
+  Eigen::AlignedBox3d bounds() const override { return bounds_; }
+  bool has_chart() const override { return true; }
+  bool chart_contains(const Vec2& uv) const override;
+  SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const override;
+  Eigen::AlignedBox2d chart_bounds() const override {
+    return Eigen::AlignedBox2d(Vec2(-a_, -a_), Vec2(a_, a_));
+  }
+
+ protected:
+  HeightFieldSurface(Domain d, double half_width, std::string name)
+      : domain_(d), a_(half_width), name_(std::move(name)) {}
+  /// Derived constructors call this last (it evaluates jet()): caches the area, the
+  /// bounds (z range given) and the maximum of the area element (for sampling).
+  void finish(double z_min, double z_max, double max_area_element);
+
+ private:
+  double dist2(double u, double v, const Vec3& q) const;
+  void interior_newton(const Vec3& q, double& u, double& v) const;
+  double border_min(const Vec3& q, Vec2& best) const;
+  Domain domain_;
+  double a_;
+  std::string name_;
+  double area_ = 0, max_area_element_ = 1;
+  Eigen::AlignedBox3d bounds_;
+};
+
+/// Saddle z = k (x^2 - y^2) on [-a, a]^2. The paper's benchmarks: a = 0.15 m and
+/// k = 2 (flat), 5 (middle), 10 (steep) per metre. Requires finite k, a > 0 (asserted).
+class SaddleSurface final : public HeightFieldSurface {
+ public:
+  explicit SaddleSurface(double k, double half_width = 0.15, std::string name = "saddle");
+  Jet jet(double x, double y) const override {
+    return Jet{k_ * (x * x - y * y), 2 * k_ * x, -2 * k_ * y, 2 * k_, 0.0, -2 * k_};
+  }
+  double k() const { return k_; }
+  /// Rows of near-equilateral triangles whose vertices are spaced evenly in arc length
+  /// along x and along y (exact for this surface: z's x-part depends on x only), so
+  /// 3-D edges are about edge_length everywhere; border vertices lie on the border.
+  /// Fails on edge_length <= 0 / NaN, or above 20 million vertices (budget_exceeded).
+  Status tessellate(double edge_length, Mesh& out) const override;
+ private:
+  double k_;
+};
+
+/// Paraboloid bowl z = c (x^2 + y^2) on the disc x^2 + y^2 <= a^2: the wok of the
+/// paper's experiment is c = 4 per metre, a = 0.15 m. Requires finite c, a > 0.
+class ParaboloidSurface final : public HeightFieldSurface {
+ public:
+  explicit ParaboloidSurface(double c, double radius = 0.15, std::string name = "paraboloid");
+  Jet jet(double x, double y) const override {
+    return Jet{c_ * (x * x + y * y), 2 * c_ * x, 2 * c_ * y, 2 * c_, 0.0, 2 * c_};
+  }
+  double c() const { return c_; }
+  /// Closed form: pi / (6 c^2) ((1 + 4 c^2 a^2)^(3/2) - 1) (a^2 pi when c = 0).
+  double exact_area() const;
+  /// Concentric rings spaced evenly in radial arc length (centre vertex, outer ring on
+  /// the rim), each ring with about 2 pi rho / edge_length vertices.
+  Status tessellate(double edge_length, Mesh& out) const override;
+ private:
+  double c_;
+};
+
+// [SECTION] Mesh surfaces
+/// A polygon mesh as a surface: closest point through a TriangleTree over its fan
+/// triangulation; the normal anywhere is the barycentric interpolation of area-weighted
+/// vertex normals (consistent with the face winding), normalised (the triangle's own
+/// normal where that interpolation vanishes); area-uniform sampling from a cumulative
+/// area table. Works for any mesh with valid indices: open, closed, with holes, any genus.
+/// SurfacePoint::face is the source polygon.
+class MeshSurface final : public Surface {
+ public:
+  /// Builds the surface (copies the mesh). Fails with Code::invalid_mesh, naming the
+  /// face or vertex, on: no faces, a face with < 3 corners, an index out of range, a
+  /// non-finite coordinate, zero total area.
+  static Status create(const Mesh& mesh, std::unique_ptr<MeshSurface>& out, std::string name = "mesh");
+
+  std::string name() const override { return name_; }
+  SurfacePoint closest_point(const Vec3& q) const override;
+  void sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const override;
+  double area() const override { return area_; }
+  Eigen::AlignedBox3d bounds() const override { return bounds_; }
+  /// The mesh itself, triangulated (edge_length is ignored: the mesh is the surface).
+  Status tessellate(double edge_length, Mesh& out) const override;
+
+  const Mesh& mesh() const { return mesh_; }
+  const std::vector<Vec3>& vertex_normals() const { return vnormals_; }
+  /// The point with barycentric coordinates `bary` on triangle `tri` of the fan
+  /// triangulation, with its interpolated normal.
+  SurfacePoint point_on_triangle(Index tri, const Vec3& bary) const;
+  Index num_triangles() const { return Index(tri_face_.size()); }
+
+ private:
+  MeshSurface() = default;
+  Mesh mesh_;
+  std::string name_;
+  TriangleTree tree_;
+  std::vector<Index> tri_face_;
+  std::vector<Vec3> vnormals_;
+  std::vector<double> cumulative_area_;
+  double area_ = 0;
+  Eigen::AlignedBox3d bounds_;
+};
+
+// [SECTION] Built-in benchmark surfaces
+/// The full Stanford bunny of the npm package `bunny` (1839 vertices, 3674 triangles,
+/// closed, genus 0; embedded in this header, same data as data/bunny.obj), scaled by a
+/// single factor so its bounding-box diagonal is 0.30 m, with the box centred at the
+/// origin. y is up; the bunny looks toward -x.
+Mesh bunny_mesh();
+
+/// The frontal patch of bunny_mesh() (face and chest, the paper's Fig. 12-13), cut by
+/// this rule (all steps deterministic):
+///  1. view direction v = (-1, 0, 0), the way the bunny looks;
+///  2. centre c = first hit of the ray travelling along +x at height
+///     y = y_min + 0.40 (y_max - y_min) and z = 0 (the bounding-box centre);
+///  3. candidates: triangles whose centroid lies within 0.075 m of c and whose unit
+///     normal n has n . v >= cos 65 deg;
+///  4. smoothing, at most 20 rounds until nothing changes: drop the candidates with at
+///     most one edge neighbour among the candidates, then add the triangles with at
+///     least two edge neighbours among them;
+///  5. keep the largest edge-connected component (ties: the lowest triangle index);
+///  6. make it disk-like: add every connected component of the rest of the bunny but
+///     the largest (fills holes), then, at any vertex where the patch is not a single
+///     fan of triangles, add the vertex's other triangles; repeat 6 until stable.
+/// The result is one component, manifold, with exactly one boundary loop (tested).
+/// Fails with Code::internal if that ever did not hold.
+Status bunny_front_mesh(Mesh& out);
+
+/// Names accepted by make_builtin_surface(): saddle-flat, saddle-middle, saddle-steep,
+/// wok, bunny-front, bunny.
+const std::vector<std::string>& builtin_surface_names();
+
+/// The benchmark surfaces of the paper (Sec. V-A): saddle-flat / -middle / -steep =
+/// SaddleSurface k = 2 / 5 / 10 per m on [-0.15, 0.15]^2 m; wok = ParaboloidSurface c = 4
+/// per m, radius 0.15 m; bunny-front = MeshSurface of bunny_front_mesh(); bunny = the
+/// whole closed bunny (MeshSurface). Unknown name: nullptr and Code::invalid_argument
+/// listing the names (st may be nullptr).
+std::unique_ptr<Surface> make_builtin_surface(const std::string& name, Status* st = nullptr);
+
+}  // namespace nuc
+// ---- 52_bunny_data.hpp -----------------------------------------------------
+// Generated by tools/make_bunny.py from the npm package `bunny` 1.0.1 (public
+// domain, Stanford 3D Scanning Repository). Do not edit. Same mesh as data/bunny.obj.
+// ---- 60_metrics.hpp --------------------------------------------------------
+namespace nuc {
+
+// [SECTION] Contact model and coverage metrics (paper Sec. V-A, Table II)
+/// A disc-shaped tool: contact radius r and allowable intrusion depth d (metres).
+struct Tool {
+  double radius = 0.02;
+  double depth = 0.01;
+};
+
+/// The contact model: the tool at position p with unit axis n covers surface point q
+/// iff |(q - p).n| <= d and |(q - p) - ((q - p).n) n| <= r. No other approximation, so
+/// it holds on surfaces of any curvature.
+inline bool covers(const Tool& tool, const Vec3& p, const Vec3& n, const Vec3& q) {
+  const Vec3 w = q - p;
+  const double a = w.dot(n);
+  return std::abs(a) <= tool.depth && w.squaredNorm() - a * a <= tool.radius * tool.radius;
+}
+
+/// How a path's polyline becomes dense tool poses.
+enum class Resampling : int {
+  /// The paper's definition: each segment resampled by arc length at exactly spacing h
+  /// from its start (s = 0, h, 2h, ... < length), plus its end point.
+  arc_length = 0,
+  /// Each path edge (w_j, w_j+1) on its own: m = max(1, ceil(|edge| / h)) equal steps,
+  /// poses at t = k/m, k < m, plus each segment's last waypoint. A pose then depends
+  /// only on its edge's two waypoints, which is what incremental re-evaluation needs
+  /// (CoverageState). The two agree up to the corners (spacing <= h either way).
+  per_edge = 1,
+};
+
+/// Where a pose's normal (tool axis) comes from.
+enum class PoseNormals : int {
+  /// The path's normals interpolated linearly along the edge and normalised, when both
+  /// waypoints of the edge carry one (a zero normal means "none", as read_path_csv
+  /// gives for x,y,z files); otherwise the surface normal at the pose.
+  path = 0,
+  /// Always the surface normal at the pose (its closest surface point).
+  surface = 1,
+};
+
+struct ResampleParams {
+  double spacing = 0;                          ///< h in metres; 0 = min(r/10, L/2000)
+  Resampling mode = Resampling::arc_length;
+  PoseNormals normals = PoseNormals::path;
+  size_t max_poses = 50000000;                 ///< budget (Code::budget_exceeded above it)
+};
+
+/// Dense tool poses of a path: positions on the surface (each the closest surface point
+/// of the resampled polyline point), unit normals and tool-frame x axes.
+struct DensePoses {
+  std::vector<Vec3> position, normal;
+  /// Frame x axis: the path tangent (p[i+1] - p[i-1], one-sided at segment ends)
+  /// projected on the plane orthogonal to the normal, normalised.
+  std::vector<Vec3> tangent;
+  /// Per pose: j such that the pose lies on path edge (w_j, w_j+1); a segment's final
+  /// pose gets the segment's last waypoint. This is the link from a waypoint to the
+  /// poses it moves (edges j-1 and j).
+  std::vector<Index> edge;
+  /// Segment s spans poses [segment_offsets[s], segment_offsets[s+1]).
+  std::vector<Index> segment_offsets{0};
+  double spacing = 0;  ///< h used
+  double length = 0;   ///< polyline length L of the path
+  Index size() const { return Index(position.size()); }
+  Index num_segments() const { return Index(segment_offsets.size()) - 1; }
+};
+
+/// Resamples `path` into dense poses on `surface` (see Resampling, PoseNormals).
+/// Errors (Code::invalid_argument): bad tool (r, d not positive finite), negative or
+/// non-finite spacing, a path with fewer than 2 waypoints or zero length, non-finite
+/// waypoint coordinates; Code::budget_exceeded above params.max_poses.
+Status resample_path(const Surface& surface, const Path& path, const Tool& tool, const ResampleParams& params,
+                     DensePoses& out);
+
+/// The frame x axis at a pose from its neighbours (prev / next may be nullptr at a
+/// segment end). Falls back to a fixed perpendicular of n when the chord vanishes.
+Vec3 frame_tangent(const Vec3* prev, const Vec3& cur, const Vec3* next, const Vec3& normal);
+/// Rotation angle between tool frames (x0, n0 x x0, n0) and (x1, n1 x x1, n1):
+/// acos(clamp((trace(R0^T R1) - 1) / 2)).
+double frame_angle(const Vec3& n0, const Vec3& x0, const Vec3& n1, const Vec3& x1);
+/// Fills poses.tangent from positions and normals.
+void compute_tangents(DensePoses& poses);
+/// T: the sum of frame_angle over consecutive poses within each segment (no jump
+/// between segments).
+double turning_angle(const DensePoses& poses);
+
+/// Uniform grid over points for "all points within a box" queries. Points are stored
+/// sorted by cell; for_each_in_box reports sorted indices (order()[k] is the original).
+class PointGrid {
+ public:
+  /// cell: the grid spacing (enlarged if the grid would have too many cells).
+  void build(const std::vector<Vec3>& points, double cell);
+  template <class F>
+  void for_each_in_box(const Vec3& lo, const Vec3& hi, F&& f) const {
+    if (start_.empty()) return;
+    int c0[3], c1[3];
+    for (int k = 0; k < 3; ++k) {
+      const double a = (lo[k] - origin_[k]) * inv_cell_, b = (hi[k] - origin_[k]) * inv_cell_;
+      if (!(b >= 0) || !(a < dims_[k])) return;
+      c0[k] = a < 0 ? 0 : int(a);
+      c1[k] = b >= dims_[k] ? dims_[k] - 1 : int(b);
+    }
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y) {
+        const size_t row = (size_t(z) * size_t(dims_[1]) + size_t(y)) * size_t(dims_[0]);
+        const Index e = start_[row + size_t(c1[0]) + 1];
+        for (Index k = start_[row + size_t(c0[0])]; k < e; ++k) f(k);
+      }
+  }
+  /// Same as for_each_in_box, but calls f(k0, k1) once per run [k0, k1) of sorted indices.
+  template <class F>
+  void for_each_range(const Vec3& lo, const Vec3& hi, F&& f) const {
+    if (start_.empty()) return;
+    int c0[3], c1[3];
+    for (int k = 0; k < 3; ++k) {
+      const double a = (lo[k] - origin_[k]) * inv_cell_, b = (hi[k] - origin_[k]) * inv_cell_;
+      if (!(b >= 0) || !(a < dims_[k])) return;
+      c0[k] = a < 0 ? 0 : int(a);
+      c1[k] = b >= dims_[k] ? dims_[k] - 1 : int(b);
+    }
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y) {
+        const size_t row = (size_t(z) * size_t(dims_[1]) + size_t(y)) * size_t(dims_[0]);
+        const Index b = start_[row + size_t(c0[0])], e = start_[row + size_t(c1[0]) + 1];
+        if (b < e) f(b, e);
+      }
+  }
+  /// Point k in cell order (also as coordinate arrays x(), y(), z()).
+  Vec3 point(Index k) const { return Vec3(x_[k], y_[k], z_[k]); }
+  const double* x() const { return x_.data(); }
+  const double* y() const { return y_.data(); }
+  const double* z() const { return z_.data(); }
+  const std::vector<Index>& order() const { return order_; }
+  size_t size() const { return order_.size(); }
+ private:
+  std::vector<double> x_, y_, z_;
+  std::vector<Index> order_;
+  std::vector<Index> start_;
+  Vec3 origin_ = Vec3::Zero();
+  double inv_cell_ = 1;
+  int dims_[3] = {0, 0, 0};
+};
+
+/// n(q) for each point q: the number of maximal runs of consecutive pose indices (within
+/// a segment) whose pose covers q; 0 when none does. O(poses x points per neighbourhood)
+/// through a PointGrid over the points. Errors: bad tool (Code::invalid_argument).
+Status coverage_counts(const DensePoses& poses, const Tool& tool, const std::vector<Vec3>& points,
+                       std::vector<int>& counts);
+/// The same for one point by brute force over all poses (reference and debugging).
+int coverage_count_brute(const DensePoses& poses, const Tool& tool, const Vec3& q);
+
+struct EvalParams {
+  Tool tool;
+  size_t samples = 10000;      ///< N area-uniform surface samples
+  uint64_t seed = 1;           ///< seed of the samples (nuc::Rng: the same on every platform)
+  ResampleParams resample;
+  /// "A path far off the surface" is an error: any waypoint farther than max_offset from
+  /// the surface (0 = 5 r), or a mean waypoint distance above r.
+  double max_offset = 0;
+  bool keep_samples = true;    ///< fill EvalResult::sample_points
+};
+
+/// The figures of the paper's Table II (rates as fractions).
+struct EvalResult {
+  double U = 0;        ///< fraction of samples with n = 0 (uncovered)
+  double C = 0;        ///< fraction with n = 1 (covered once)
+  double O = 0;        ///< fraction with n >= 2 (overlapped)
+  double cost = 0;     ///< mean |n - 1| (paper Eq. 5)
+  double length = 0;   ///< L, polyline length of the path (m)
+  double turning = 0;  ///< T, summed rotation angle between consecutive tool frames (rad)
+  int max_count = 0;   ///< Max n
+  size_t poses = 0, samples = 0;
+  double spacing = 0;  ///< h used for the dense poses (m)
+  std::vector<SurfacePoint> sample_points;  ///< the samples (if EvalParams::keep_samples)
+  std::vector<int> counts;                  ///< n(q) per sample
+};
+
+/// Checks tool, sample count and path against the surface (see EvalParams::max_offset).
+/// Code::invalid_argument with a message naming the parameter or waypoint.
+Status check_eval_arguments(const Surface& surface, const Path& path, const EvalParams& params);
+
+/// Evaluates a coverage path: dense poses (resample_path), N samples (surface.sample
+/// with params.seed), n(q) per sample (coverage_counts), then U, C, O, Max, Cost, L, T.
+/// Deterministic: the same inputs give bit-identical results. Single-threaded.
+Status evaluate_coverage(const Surface& surface, const Path& path, const EvalParams& params, EvalResult& out);
+
+/// Figures from per-sample counts (U, C, O, cost, max_count, samples).
+void summarize_counts(const std::vector<int>& counts, EvalResult& out);
+
+/// One JSON object with keys U, C, O, Max, Cost, L, T, poses, samples, spacing (rates
+/// as fractions). The output of `nuc eval --json`; pipelines reuse it for metrics.json.
+std::string metrics_json(const EvalResult& r);
+
+// [SECTION] Incremental coverage (for the optimiser)
+/// Coverage of a path that changes one waypoint at a time. The poses are resampled per
+/// edge (Resampling::per_edge) with a spacing fixed at init, so moving waypoint j
+/// changes only the poses of edges j-1 and j; a proposal re-examines only the samples
+/// those poses (old or new) cover, and the counts it returns equal a full evaluation of
+/// the moved path with the same samples and spacing (tested).
+///
+/// Why that is exact: with c_i = [pose i covers q], n(q) = sum_i c_i (1 - c_{i-1})
+/// (c_{-1} = 0 at a segment start), so only the terms of the changed poses and of the
+/// pose after them change, and only for samples some changed pose covers.
+///
+/// Not thread-safe for mutation; the Surface must outlive the state.
+class CoverageState {
+ public:
+  struct Figures {
+    double U = 0, C = 0, O = 0, cost = 0, length = 0, turning = 0;
+    int max_count = 0;
+    size_t poses = 0, samples = 0;
+  };
+
+  /// Samples params.samples points with params.seed, resamples the path per edge at
+  /// params.resample.spacing (0 = min(r/10, L/2000) of this initial path) and counts.
+  /// Errors as evaluate_coverage().
+  Status init(const Surface& surface, const Path& path, const EvalParams& params);
+  Figures figures() const;
+  const Path& path() const { return path_; }
+  const std::vector<SurfacePoint>& samples() const { return samples_; }
+  /// n(q) per sample (in the order of samples()).
+  const std::vector<int>& counts() const { return counts_; }
+  double spacing() const { return spacing_; }
+  /// The current dense poses, flattened (equal to resample_path in per_edge mode at
+  /// spacing()).
+  DensePoses dense_poses() const;
+
+  /// The figures if waypoint j moved to `position` with `normal` (a zero normal: the
+  /// surface's), without changing the state. position should lie on the surface.
+  /// Errors: j out of range, non-finite input (Code::invalid_argument).
+  Status propose(Index j, const Vec3& position, const Vec3& normal, Figures& after);
+  /// Samples the last proposal re-examined (those some old or new changed pose covers).
+  const std::vector<Index>& proposal_samples() const { return touched_; }
+  /// Applies the last successful proposal (no-op if there is none).
+  void commit();
+  /// Recomputes poses and counts from the current path from scratch.
+  Status rebuild();
+
+ private:
+  struct Slot { std::vector<Vec3> pos, nrm, tan; };  // poses of waypoint j's edge
+  void build_slot(Index j, const Waypoint& a, const Waypoint* b, Slot& s) const;
+  const Surface* surface_ = nullptr;
+  EvalParams params_;
+  double spacing_ = 0;
+  Path path_;
+  std::vector<Index> seg_of_;   // per waypoint: its segment
+  std::vector<Slot> slots_;
+  std::vector<SurfacePoint> samples_;
+  PointGrid grid_;
+  std::vector<int> counts_;      // per sample (original order)
+  std::vector<size_t> hist_;     // samples per count value
+  size_t poses_ = 0;
+  double length_ = 0, turning_ = 0;
+  // pending proposal
+  bool pending_ = false;
+  Index pj_ = kNone, plo_ = 0, phi_ = 0;
+  Waypoint pwaypoint_;
+  std::vector<Slot> pslots_;
+  std::vector<std::pair<Index, Index>> ptan_;  // (slot, k) of context poses whose tangent changes
+  std::vector<Vec3> ptan_val_;
+  std::vector<Index> touched_;
+  std::vector<int> pnew_counts_;
+  struct Scratch {
+    std::vector<double> bx, by, bz, bnx, bny, bnz;
+    std::vector<uint8_t> c;
+    std::vector<size_t> hist;
+  } scratch_;
+  double pturning_ = 0, plength_ = 0;
+  size_t pposes_ = 0;
+};
+
+}  // namespace nuc
+// ---- 65_baselines.hpp ------------------------------------------------------
+namespace nuc {
+
+// [SECTION] Baselines: boustrophedon and spiral in the chart (paper Sec. V-A)
+enum class BaselineKind : int { boustrophedon = 0, spiral = 1 };
+const char* baseline_name(BaselineKind k) noexcept;
+/// Parses "boustrophedon" / "zigzag" and "spiral"; false if unknown.
+bool parse_baseline_kind(const std::string& name, BaselineKind& out);
+
+struct BaselineParams {
+  Tool tool;
+  /// Passes (boustrophedon) or loops (spiral); 0 = the paper's rule (see below).
+  int count = 0;
+  int max_count = 400;       ///< upper end of the rule's search
+  double step = 0;           ///< 3-D waypoint spacing along the path; 0 = r / 5
+  ResampleParams resample;   ///< how the rule's coverage test resamples (as evaluate_coverage)
+};
+
+struct BaselineInfo {
+  int count = 0;            ///< passes or loops used
+  double spacing = 0;       ///< pass spacing / spiral pitch in the chart (chart units)
+  int rule_evaluations = 0; ///< paths evaluated by the rule
+};
+
+/// Boustrophedon in the chart: `count` passes along u at v_i = v0 + (i + 1/2) dv / count
+/// over the chart box [u0, u1] x [v0, v0 + dv], each clipped to the domain (a pass with
+/// several inside intervals is split), alternating in direction, consecutive passes
+/// joined by the straight chart line between their ends (on a square: along the border).
+/// A join that would leave the domain starts a new path segment instead. Waypoints are
+/// lifted with Surface::eval (position and normal), about `step` apart in 3-D.
+///
+/// The paper's rule for the count (params.count = 0): the largest count that avoids
+/// repeated coverage at the centre of the surface. Precisely: count = 1, 2, ... is tried
+/// until, for the first time, a test point has n(q) >= 2 (coverage counts of
+/// coverage_counts(), same contact model and resampling as evaluate_coverage); the count
+/// before that is used (1 if even 1 fails; max_count if none fails). The test points are
+/// the surface points at a chart grid centred on the chart box's centre c: u within
+/// +-min(dv/count, du/4), v within +-dv/count (one pass spacing: the two or three passes
+/// nearest the centre, away from the turns), 11 x 41 points, those inside the domain.
+///
+/// Errors: Code::unsupported for a surface without a chart (or without chart_bounds());
+/// Code::invalid_argument for a bad tool, count < 0, step < 0 / NaN.
+Status boustrophedon_path(const Surface& surface, const BaselineParams& params, Path& out,
+                          BaselineInfo* info = nullptr);
+
+/// Archimedean spiral in the chart around the chart box's centre c, rho = p theta / (2 pi)
+/// from rho = 0 out to R_in, the largest radius whose circle around c is inside the
+/// domain (found along 64 rays), with count = R_in / p loops; lifted as above (one
+/// segment). On the square saddles the corners outside the inscribed circle stay
+/// uncovered, as in the paper's spiral. Count rule as for boustrophedon_path(), with
+/// test points on the annulus p/2 <= |uv - c| <= min(3p/2, R_in) (24 angles x 9 radii):
+/// the gap between the loop nearest the centre and its neighbours, without the spiral's
+/// start where it curls into the centre.
+Status spiral_path(const Surface& surface, const BaselineParams& params, Path& out, BaselineInfo* info = nullptr);
+
+/// Either of the above.
+Status baseline_path(BaselineKind kind, const Surface& surface, const BaselineParams& params, Path& out,
+                     BaselineInfo* info = nullptr);
 
 }  // namespace nuc
 
@@ -2891,6 +3401,2124 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
     return error(Code::internal, "skeleton: visited " + std::to_string(path.size()) + " of " +
                                      std::to_string(m.num_halfedges()) + " sub-facets");
   return Status::Ok();
+}
+
+}  // namespace nuc
+// ---- 50_surface.hpp (implementation) ---------------------------------------
+namespace nuc {
+
+namespace detail {
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre polynomial).
+inline void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
+  const double pi = 3.14159265358979323846;
+  x.assign(size_t(n), 0.0);
+  w.assign(size_t(n), 0.0);
+  for (int i = 0; i < (n + 1) / 2; ++i) {
+    double z = std::cos(pi * (i + 0.75) / (n + 0.5)), dp = 1;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1, p1 = 0;
+      for (int j = 1; j <= n; ++j) {
+        const double p2 = p1;
+        p1 = p0;
+        p0 = ((2.0 * j - 1) * z * p1 - (j - 1.0) * p2) / j;
+      }
+      dp = n * (z * p0 - p1) / (z * z - 1);
+      const double dz = p0 / dp;
+      z -= dz;
+      if (std::abs(dz) < 1e-16) break;
+    }
+    x[i] = -z;
+    x[n - 1 - i] = z;
+    w[i] = w[n - 1 - i] = 2 / ((1 - z * z) * dp * dp);
+  }
+}
+
+// Arc length of the parabola t -> (t, b t^2) from 0 to t, and its inverse.
+inline double parabola_arc(double b, double t) {
+  const double g = 2 * b;
+  if (std::abs(g * t) < 1e-8) return t;
+  const double s = std::sqrt(1 + g * g * t * t);
+  return 0.5 * t * s + std::asinh(g * t) / (2 * g);
+}
+inline double parabola_arc_inverse(double b, double s) {
+  double t = s;  // arc >= |t|, so |t| <= |s|: Newton from s descends monotonically
+  for (int it = 0; it < 100; ++it) {
+    const double dt = (parabola_arc(b, t) - s) / std::sqrt(1 + 4 * b * b * t * t);
+    t -= dt;
+    if (std::abs(dt) <= 1e-15 * (std::abs(t) + 1e-300)) break;
+  }
+  return t;
+}
+
+// Triangulates the strip between two polylines A (below) and B (above), each ordered
+// by increasing `key` (x for grid rows, angle for rings), by always advancing the row
+// whose next vertex comes first. Counter-clockwise when A lies below B.
+inline void zip_rows(const std::vector<Index>& A, const std::vector<double>& ka, const std::vector<Index>& B,
+                     const std::vector<double>& kb, Mesh& m) {
+  size_t i = 0, j = 0;
+  while (i + 1 < A.size() || j + 1 < B.size()) {
+    const bool advance_a = j + 1 >= B.size() || (i + 1 < A.size() && ka[i + 1] <= kb[j + 1]);
+    if (advance_a) {
+      m.add_face({A[i], A[i + 1], B[j]});
+      ++i;
+    } else {
+      m.add_face({A[i], B[j + 1], B[j]});
+      ++j;
+    }
+  }
+}
+
+}  // namespace detail
+
+// ---- HeightFieldSurface ------------------------------------------------------------
+
+void HeightFieldSurface::finish(double z_min, double z_max, double max_area_element) {
+  max_area_element_ = max_area_element;
+  bounds_ = Eigen::AlignedBox3d(Vec3(-a_, -a_, z_min), Vec3(a_, a_, z_max));
+  // Composite Gauss-Legendre: 16 panels x 16 nodes per direction (polar for the disc,
+  // where the angle uses the trapezoid rule, spectrally accurate for periodic data).
+  std::vector<double> gx, gw;
+  detail::gauss_legendre(16, gx, gw);
+  const int panels = 16;
+  auto element = [&](double x, double y) {
+    const Jet j = jet(x, y);
+    return std::sqrt(1 + j.fx * j.fx + j.fy * j.fy);
+  };
+  double sum = 0;
+  if (domain_ == Domain::square) {
+    const double h = 2 * a_ / panels;
+    for (int pi = 0; pi < panels; ++pi)
+      for (size_t i = 0; i < gx.size(); ++i) {
+        const double x = -a_ + h * (pi + 0.5 * (gx[i] + 1));
+        double row = 0;
+        for (int pj = 0; pj < panels; ++pj)
+          for (size_t j = 0; j < gx.size(); ++j) row += gw[j] * element(x, -a_ + h * (pj + 0.5 * (gx[j] + 1)));
+        sum += gw[i] * row;
+      }
+    sum *= 0.25 * h * h;
+  } else {
+    const double pi2 = 6.28318530717958647692;
+    const int nt = 512;
+    const double h = a_ / panels;
+    for (int pr = 0; pr < panels; ++pr)
+      for (size_t i = 0; i < gx.size(); ++i) {
+        const double r = h * (pr + 0.5 * (gx[i] + 1));
+        double ring = 0;
+        for (int t = 0; t < nt; ++t) ring += element(r * std::cos(pi2 * t / nt), r * std::sin(pi2 * t / nt));
+        sum += gw[i] * r * ring * (pi2 / nt);
+      }
+    sum *= 0.5 * h;
+  }
+  area_ = sum;
+}
+
+bool HeightFieldSurface::chart_contains(const Vec2& uv) const {
+  if (domain_ == Domain::square) return std::abs(uv.x()) <= a_ && std::abs(uv.y()) <= a_;
+  return uv.squaredNorm() <= a_ * a_;
+}
+
+SurfacePoint HeightFieldSurface::eval(const Vec2& uv, Vec3* du, Vec3* dv) const {
+  const Jet j = jet(uv.x(), uv.y());
+  SurfacePoint sp;
+  sp.position = Vec3(uv.x(), uv.y(), j.f);
+  sp.normal = Vec3(-j.fx, -j.fy, 1).normalized();
+  sp.uv = uv;
+  if (du) *du = Vec3(1, 0, j.fx);
+  if (dv) *dv = Vec3(0, 1, j.fy);
+  return sp;
+}
+
+double HeightFieldSurface::dist2(double u, double v, const Vec3& q) const {
+  const double f = jet(u, v).f;
+  return (u - q.x()) * (u - q.x()) + (v - q.y()) * (v - q.y()) + (f - q.z()) * (f - q.z());
+}
+
+// Unconstrained Newton on D(u,v) = |S(u,v) - q|^2 / 2 (the formula of f extends past
+// the domain; the caller checks where the result lies).
+void HeightFieldSurface::interior_newton(const Vec3& q, double& u, double& v) const {
+  double D = dist2(u, v, q);
+  for (int it = 0; it < 60; ++it) {
+    const Jet j = jet(u, v);
+    const double ez = j.f - q.z();
+    const double gx = (u - q.x()) + ez * j.fx, gy = (v - q.y()) + ez * j.fy;
+    double h11 = 1 + j.fx * j.fx + ez * j.fxx, h12 = j.fx * j.fy + ez * j.fxy, h22 = 1 + j.fy * j.fy + ez * j.fyy;
+    double det = h11 * h22 - h12 * h12;
+    if (!(h11 > 0 && det > 1e-12 * (h11 * h22 + 1e-300))) {  // not convex here: Gauss-Newton
+      h11 = 1 + j.fx * j.fx; h12 = j.fx * j.fy; h22 = 1 + j.fy * j.fy;
+      det = h11 * h22 - h12 * h12;
+    }
+    const double su = -(h22 * gx - h12 * gy) / det, sv = -(h11 * gy - h12 * gx) / det;
+    double t = 1, Dn = dist2(u + su, v + sv, q);
+    for (int k = 0; k < 40 && Dn > D; ++k) { t *= 0.5; Dn = dist2(u + t * su, v + t * sv, q); }
+    if (Dn > D) break;  // no descent left: at the minimum up to rounding
+    u += t * su; v += t * sv; D = Dn;
+    if (std::abs(t * su) + std::abs(t * sv) <= 1e-15 * (a_ + std::abs(u) + std::abs(v))) break;
+  }
+}
+
+// Minimum of |S - q| over the border curve(s): coarse scan, then clamped 1-D Newton.
+double HeightFieldSurface::border_min(const Vec3& q, Vec2& best) const {
+  double best_d2 = std::numeric_limits<double>::infinity();
+  // A border curve is c(t) = (u(t), v(t)); c', c'' are its chart derivatives.
+  auto minimise = [&](auto curve, double lo, double hi, bool periodic, int scan) {
+    auto d2_at = [&](double t) { Vec2 c, c1, c2; curve(t, c, c1, c2); return dist2(c.x(), c.y(), q); };
+    double tb = lo, db = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= scan; ++i) {
+      const double t = lo + (hi - lo) * i / scan;
+      const double d = d2_at(t);
+      if (d < db) { db = d; tb = t; }
+    }
+    for (int it = 0; it < 60; ++it) {
+      Vec2 c, c1, c2;
+      curve(tb, c, c1, c2);
+      const Jet j = jet(c.x(), c.y());
+      const Vec3 e(c.x() - q.x(), c.y() - q.y(), j.f - q.z());
+      const Vec3 s1(c1.x(), c1.y(), j.fx * c1.x() + j.fy * c1.y());
+      const Vec3 s2(c2.x(), c2.y(),
+                    j.fx * c2.x() + j.fy * c2.y() + j.fxx * c1.x() * c1.x() + 2 * j.fxy * c1.x() * c1.y() +
+                        j.fyy * c1.y() * c1.y());
+      const double g = e.dot(s1);
+      double h = s1.squaredNorm() + e.dot(s2);
+      if (!(h > 1e-12 * s1.squaredNorm())) h = s1.squaredNorm();
+      const double step = -g / h;
+      double t = 1, tn = tb + step, dn;
+      for (int k = 0;; ++k) {
+        tn = tb + t * step;
+        if (!periodic) tn = std::min(hi, std::max(lo, tn));
+        dn = d2_at(tn);
+        if (dn <= db || k >= 40) break;
+        t *= 0.5;
+      }
+      if (dn > db) break;
+      const double moved = std::abs(tn - tb);
+      tb = tn; db = dn;
+      if (moved <= 1e-15 * (std::abs(hi - lo) + std::abs(tb))) break;
+    }
+    if (db < best_d2) {
+      Vec2 c, c1, c2;
+      curve(tb, c, c1, c2);
+      best_d2 = db;
+      best = c;
+    }
+  };
+  const double a = a_;
+  if (domain_ == Domain::square) {
+    for (int side = 0; side < 4; ++side) {
+      const double fixed = (side & 1) ? a : -a;
+      const bool along_v = side < 2;  // u fixed, v free
+      minimise([&](double t, Vec2& c, Vec2& c1, Vec2& c2) {
+                 c = along_v ? Vec2(fixed, t) : Vec2(t, fixed);
+                 c1 = along_v ? Vec2(0, 1) : Vec2(1, 0);
+                 c2 = Vec2(0, 0);
+               }, -a, a, false, 32);
+    }
+  } else {
+    const double pi2 = 6.28318530717958647692;
+    minimise([&](double t, Vec2& c, Vec2& c1, Vec2& c2) {
+               const double ct = std::cos(t), st = std::sin(t);
+               c = Vec2(a * ct, a * st);
+               c1 = Vec2(-a * st, a * ct);
+               c2 = Vec2(-a * ct, -a * st);
+             }, 0, pi2, true, 64);
+  }
+  return best_d2;
+}
+
+SurfacePoint HeightFieldSurface::closest_point(const Vec3& q) const {
+  const double a = a_;
+  double u = q.x(), v = q.y();
+  interior_newton(q, u, v);
+  bool inside = chart_contains(Vec2(u, v));
+  double d2 = inside ? dist2(u, v, q) : std::numeric_limits<double>::infinity();
+  // Far from the surface Newton from (q.x, q.y) may find a local minimum only: also
+  // start from the best node of a coarse grid over the domain.
+  if (!(d2 <= 0.01 * a * a)) {
+    double bu = 0, bv = 0, bd = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= 16; ++i)
+      for (int j = 0; j <= 16; ++j) {
+        const double x = -a + 2 * a * i / 16, y = -a + 2 * a * j / 16;
+        if (!chart_contains(Vec2(x, y))) continue;
+        const double d = dist2(x, y, q);
+        if (d < bd) { bd = d; bu = x; bv = y; }
+      }
+    interior_newton(q, bu, bv);
+    if (chart_contains(Vec2(bu, bv))) {
+      const double d = dist2(bu, bv, q);
+      if (d < d2) { d2 = d; u = bu; v = bv; inside = true; }
+    }
+  }
+  // The border can only be nearer if it is nearer in (x, y) than the interior foot point.
+  double border_xy;
+  if (domain_ == Domain::square)
+    border_xy = std::max(0.0, std::min(a - std::abs(q.x()), a - std::abs(q.y())));
+  else
+    border_xy = std::max(0.0, a - std::hypot(q.x(), q.y()));
+  if (!inside || border_xy * border_xy < d2) {
+    Vec2 b;
+    const double db = border_min(q, b);
+    if (db < d2) { d2 = db; u = b.x(); v = b.y(); }
+  }
+  // keep the foot point in the closed domain despite rounding
+  if (domain_ == Domain::square) {
+    u = std::min(a, std::max(-a, u));
+    v = std::min(a, std::max(-a, v));
+  } else {
+    const double r = std::hypot(u, v);
+    if (r > a) { u *= a / r; v *= a / r; }
+    while (u * u + v * v > a * a) { u *= 1 - 1e-16; v *= 1 - 1e-16; }  // rounding
+  }
+  return eval(Vec2(u, v));
+}
+
+void HeightFieldSurface::sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const {
+  out.clear();
+  out.reserve(n);
+  Rng rng(seed);
+  const double a = a_;
+  while (out.size() < n) {
+    const double x = rng.uniform(-a, a), y = rng.uniform(-a, a);
+    if (domain_ == Domain::disc && x * x + y * y > a * a) continue;
+    const Jet j = jet(x, y);
+    const double element = std::sqrt(1 + j.fx * j.fx + j.fy * j.fy);
+    if (rng.uniform() * max_area_element_ <= element) out.push_back(eval(Vec2(x, y)));
+  }
+}
+
+// ---- SaddleSurface / ParaboloidSurface ---------------------------------------------
+
+SaddleSurface::SaddleSurface(double k, double half_width, std::string name)
+    : HeightFieldSurface(Domain::square, half_width, std::move(name)), k_(k) {
+  NUC_ASSERT(std::isfinite(k) && half_width > 0 && std::isfinite(half_width));
+  const double za = std::abs(k) * half_width * half_width;
+  finish(-za, za, std::sqrt(1 + 8 * k * k * half_width * half_width));
+}
+
+Status SaddleSurface::tessellate(double edge, Mesh& out) const {
+  out.clear();
+  if (!(edge > 0) || !std::isfinite(edge))
+    return error(Code::invalid_argument, "tessellate: edge_length must be a positive finite number");
+  const double a = half_width();
+  const double S = detail::parabola_arc(k_, a);  // arc length from the centre to the border
+  const double row_step = edge * std::sqrt(3.0) / 2;
+  const double nrows_d = std::ceil(2 * S / row_step), ncols_d = std::ceil(2 * S / edge);
+  if (nrows_d * ncols_d > 2e7) return error(Code::budget_exceeded, "tessellate: more than 20 million vertices");
+  const int nrows = std::max(1, int(nrows_d)), ncols = std::max(1, int(ncols_d));
+  auto coord = [&](double s) { return std::min(a, std::max(-a, detail::parabola_arc_inverse(k_, s))); };
+  std::vector<Index> prev, cur;
+  std::vector<double> kprev, kcur;
+  for (int r = 0; r <= nrows; ++r) {
+    const double y = r == 0 ? -a : r == nrows ? a : coord(-S + 2 * S * r / nrows);
+    cur.clear(); kcur.clear();
+    std::vector<double> xs;
+    if (r % 2 == 0) {
+      for (int c = 0; c <= ncols; ++c) xs.push_back(c == 0 ? -a : c == ncols ? a : coord(-S + 2 * S * c / ncols));
+    } else {  // offset rows: half a step in, border vertices at both ends
+      xs.push_back(-a);
+      for (int c = 0; c < ncols; ++c) xs.push_back(coord(-S + 2 * S * (c + 0.5) / ncols));
+      xs.push_back(a);
+    }
+    for (double x : xs) {
+      cur.push_back(out.add_vertex(Vec3(x, y, jet(x, y).f)));
+      kcur.push_back(x);
+    }
+    if (r > 0) detail::zip_rows(prev, kprev, cur, kcur, out);
+    std::swap(prev, cur);
+    std::swap(kprev, kcur);
+  }
+  return Status::Ok();
+}
+
+ParaboloidSurface::ParaboloidSurface(double c, double radius, std::string name)
+    : HeightFieldSurface(Domain::disc, radius, std::move(name)), c_(c) {
+  NUC_ASSERT(std::isfinite(c) && radius > 0 && std::isfinite(radius));
+  const double z = c * radius * radius;
+  finish(std::min(0.0, z), std::max(0.0, z), std::sqrt(1 + 4 * c * c * radius * radius));
+}
+
+double ParaboloidSurface::exact_area() const {
+  const double a = half_width(), pi = 3.14159265358979323846;
+  if (c_ == 0) return pi * a * a;
+  return pi / (6 * c_ * c_) * (std::pow(1 + 4 * c_ * c_ * a * a, 1.5) - 1);
+}
+
+Status ParaboloidSurface::tessellate(double edge, Mesh& out) const {
+  out.clear();
+  if (!(edge > 0) || !std::isfinite(edge))
+    return error(Code::invalid_argument, "tessellate: edge_length must be a positive finite number");
+  const double a = half_width(), pi2 = 6.28318530717958647692;
+  const double S = detail::parabola_arc(c_, a);
+  const double nrings_d = std::ceil(S / (edge * std::sqrt(3.0) / 2));
+  if (nrings_d * nrings_d * 4 > 2e7) return error(Code::budget_exceeded, "tessellate: more than 20 million vertices");
+  const int nrings = std::max(1, int(nrings_d));
+  std::vector<Index> prev{out.add_vertex(Vec3(0, 0, 0))}, cur;
+  std::vector<double> kprev{0.0}, kcur;
+  for (int k = 1; k <= nrings; ++k) {
+    const double rho = k == nrings ? a : std::min(a, detail::parabola_arc_inverse(c_, S * k / nrings));
+    const int n = std::max(6, int(std::lround(pi2 * rho / edge)));
+    cur.clear(); kcur.clear();
+    for (int i = 0; i <= n; ++i) {  // the last entry repeats vertex 0 at angle 2 pi
+      if (i < n) {
+        const double t = pi2 * i / n;
+        const double x = rho * std::cos(t), y = rho * std::sin(t);
+        cur.push_back(out.add_vertex(Vec3(x, y, jet(x, y).f)));
+      } else {
+        cur.push_back(cur[0]);
+      }
+      kcur.push_back(pi2 * i / n);
+    }
+    if (k == 1) {
+      for (int i = 0; i < n; ++i) out.add_face({prev[0], cur[i], cur[i + 1]});
+    } else {  // polar (angle, radius) reverses orientation: the outer ring plays "below"
+      detail::zip_rows(cur, kcur, prev, kprev, out);
+    }
+    std::swap(prev, cur);
+    std::swap(kprev, kcur);
+  }
+  return Status::Ok();
+}
+
+// ---- MeshSurface -------------------------------------------------------------------
+
+Status MeshSurface::create(const Mesh& mesh, std::unique_ptr<MeshSurface>& out, std::string name) {
+  out.reset();
+  if (mesh.num_faces() <= 0) return error(Code::invalid_mesh, "mesh surface: the mesh has no faces");
+  const Index nv = mesh.num_vertices();
+  for (Index f = 0; f < mesh.num_faces(); ++f) {
+    if (mesh.face_size(f) < 3)
+      return error(Code::invalid_mesh, "mesh surface: face " + std::to_string(f) + " has " +
+                                           std::to_string(mesh.face_size(f)) + " corners (needs >= 3)");
+    for (Index i = 0; i < mesh.face_size(f); ++i) {
+      const Index v = mesh.face_vertex(f, i);
+      if (v < 0 || v >= nv)
+        return error(Code::invalid_mesh, "mesh surface: face " + std::to_string(f) + " refers to vertex " +
+                                             std::to_string(v) + " outside [0, " + std::to_string(nv) + ")");
+      if (!finite3(mesh.positions[v]))
+        return error(Code::invalid_mesh, "mesh surface: vertex " + std::to_string(v) + " has a non-finite coordinate");
+    }
+  }
+  std::unique_ptr<MeshSurface> s(new MeshSurface());
+  s->mesh_ = mesh;
+  s->name_ = std::move(name);
+  std::vector<std::array<Index, 3>> tris;
+  mesh.triangulate(tris, &s->tri_face_);
+  s->cumulative_area_.resize(tris.size());
+  double total = 0;
+  for (size_t t = 0; t < tris.size(); ++t) {
+    const Vec3& a = mesh.positions[tris[t][0]];
+    total += 0.5 * (mesh.positions[tris[t][1]] - a).cross(mesh.positions[tris[t][2]] - a).norm();
+    s->cumulative_area_[t] = total;
+  }
+  if (!(total > 0)) return error(Code::invalid_mesh, "mesh surface: the mesh has zero area");
+  s->area_ = total;
+  s->vnormals_ = nuc::vertex_normals(mesh);
+  s->bounds_.setEmpty();
+  for (const auto& t : tris)
+    for (Index v : t) s->bounds_.extend(mesh.positions[v]);
+  s->tree_.build(mesh.positions, tris);
+  out = std::move(s);
+  return Status::Ok();
+}
+
+SurfacePoint MeshSurface::point_on_triangle(Index tri, const Vec3& bary) const {
+  const auto& t = tree_.triangles()[tri];
+  const auto& P = tree_.points();
+  SurfacePoint sp;
+  sp.position = bary[0] * P[t[0]] + bary[1] * P[t[1]] + bary[2] * P[t[2]];
+  Vec3 n = bary[0] * vnormals_[t[0]] + bary[1] * vnormals_[t[1]] + bary[2] * vnormals_[t[2]];
+  double len = n.norm();
+  if (!(len > 1e-12)) {  // opposite vertex normals cancel (a fold): the triangle's own normal
+    n = (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]);
+    len = n.norm();
+  }
+  sp.normal = len > 0 ? Vec3(n / len) : Vec3(Vec3::UnitZ());
+  sp.face = tri_face_[tri];
+  return sp;
+}
+
+SurfacePoint MeshSurface::closest_point(const Vec3& q) const {
+  const TriangleTree::Hit h = tree_.closest(q);
+  if (h.tri == kNone) return SurfacePoint{};
+  SurfacePoint sp = point_on_triangle(h.tri, h.bary);
+  sp.position = h.point;
+  return sp;
+}
+
+void MeshSurface::sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const {
+  out.clear();
+  out.reserve(n);
+  Rng rng(seed);
+  for (size_t i = 0; i < n; ++i) {
+    const double pick = rng.uniform() * area_;
+    size_t t = size_t(std::upper_bound(cumulative_area_.begin(), cumulative_area_.end(), pick) - cumulative_area_.begin());
+    if (t >= cumulative_area_.size()) t = cumulative_area_.size() - 1;
+    const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+    out.push_back(point_on_triangle(Index(t), Vec3(1 - r1, r1 * (1 - r2), r1 * r2)));
+  }
+}
+
+Status MeshSurface::tessellate(double, Mesh& out) const {
+  out.clear();
+  out.positions = mesh_.positions;
+  for (const auto& t : tree_.triangles()) out.add_face({t[0], t[1], t[2]});
+  return Status::Ok();
+}
+
+// ---- Built-in surfaces -------------------------------------------------------------
+
+namespace detail {
+extern const int kBunnyVertices;
+extern const int kBunnyFaces;
+extern const int32_t kBunnyMinMicro[3];
+extern const int kBunnyBase64Rows;
+extern const char* const kBunnyBase64[];
+
+inline bool decode_base64(const char* const* rows, int nrows, std::vector<uint8_t>& out) {
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  out.clear();
+  uint32_t acc = 0;
+  int bits = 0;
+  for (int r = 0; r < nrows; ++r)
+    for (const char* c = rows[r]; *c; ++c) {
+      if (*c == '=') continue;
+      const int v = value(*c);
+      if (v < 0) return false;
+      acc = (acc << 6) | uint32_t(v);
+      bits += 6;
+      if (bits >= 8) {
+        bits -= 8;
+        out.push_back(uint8_t((acc >> bits) & 0xff));
+      }
+    }
+  return true;
+}
+
+// Edge-neighbour faces of a closed or open triangle mesh (kNone across a border).
+inline std::vector<std::array<Index, 3>> triangle_neighbours(const Mesh& m) {
+  std::vector<std::array<Index, 3>> nb(size_t(m.num_faces()), {kNone, kNone, kNone});
+  std::vector<std::pair<uint64_t, Index>> edges;  // (directed edge key, face*3+i)
+  edges.reserve(size_t(m.num_halfedges()));
+  auto key = [](Index a, Index b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); };
+  for (Index f = 0; f < m.num_faces(); ++f)
+    for (Index i = 0; i < 3; ++i) edges.push_back({key(m.face_vertex(f, i), m.face_vertex(f, (i + 1) % 3)), f * 3 + i});
+  std::sort(edges.begin(), edges.end());
+  for (Index f = 0; f < m.num_faces(); ++f)
+    for (Index i = 0; i < 3; ++i) {
+      const uint64_t k = key(m.face_vertex(f, (i + 1) % 3), m.face_vertex(f, i));
+      auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(k, Index(-1)));
+      if (it != edges.end() && it->first == k) nb[f][i] = it->second / 3;
+    }
+  return nb;
+}
+
+// Edge-connected components of the faces with in[f] == want; comp[f] = id or kNone.
+inline Index face_components(const std::vector<std::array<Index, 3>>& nb, const std::vector<char>& in, char want,
+                             std::vector<Index>& comp, std::vector<Index>& sizes, std::vector<Index>& first) {
+  comp.assign(nb.size(), kNone);
+  sizes.clear();
+  first.clear();
+  std::vector<Index> stack;
+  for (Index f = 0; f < Index(nb.size()); ++f) {
+    if (in[f] != want || comp[f] != kNone) continue;
+    const Index id = Index(sizes.size());
+    sizes.push_back(0);
+    first.push_back(f);
+    comp[f] = id;
+    stack.push_back(f);
+    while (!stack.empty()) {
+      const Index g = stack.back(); stack.pop_back();
+      ++sizes[id];
+      for (Index h : nb[g])
+        if (h != kNone && in[h] == want && comp[h] == kNone) { comp[h] = id; stack.push_back(h); }
+    }
+  }
+  return Index(sizes.size());
+}
+
+inline Index largest_component(const std::vector<Index>& sizes) {
+  Index best = kNone;
+  for (Index c = 0; c < Index(sizes.size()); ++c)
+    if (best == kNone || sizes[c] > sizes[best]) best = c;  // ties: the earlier one (lower first face)
+  return best;
+}
+}  // namespace detail
+
+Mesh bunny_mesh() {
+  using namespace detail;
+  std::vector<uint8_t> blob;
+  Mesh m;
+  if (!decode_base64(kBunnyBase64, kBunnyBase64Rows, blob) ||
+      blob.size() != size_t(kBunnyVertices) * 9 + size_t(kBunnyFaces) * 6)
+    return m;  // cannot happen with the generated data; tests check the counts
+  std::vector<Vec3> raw(static_cast<size_t>(kBunnyVertices));
+  size_t o = 0;
+  for (auto& p : raw)
+    for (int k = 0; k < 3; ++k, o += 3)
+      p[k] = double(int64_t(blob[o] | (uint32_t(blob[o + 1]) << 8) | (uint32_t(blob[o + 2]) << 16)) + kBunnyMinMicro[k]) * 1e-6;
+  Eigen::AlignedBox3d box; box.setEmpty();
+  for (const auto& p : raw) box.extend(p);
+  const double scale = 0.30 / box.diagonal().norm();
+  const Vec3 centre = box.center();
+  for (const auto& p : raw) m.add_vertex((p - centre) * scale);
+  for (int f = 0; f < kBunnyFaces; ++f, o += 6)
+    m.add_face({Index(blob[o] | (blob[o + 1] << 8)), Index(blob[o + 2] | (blob[o + 3] << 8)),
+                Index(blob[o + 4] | (blob[o + 5] << 8))});
+  return m;
+}
+
+Status bunny_front_mesh(Mesh& out) {
+  using namespace detail;
+  out.clear();
+  const Mesh b = bunny_mesh();
+  const Index nf = b.num_faces();
+  if (nf != kBunnyFaces) return error(Code::internal, "bunny: embedded data failed to decode");
+  const auto nb = triangle_neighbours(b);
+  const Vec3 view(-1, 0, 0);
+  const Eigen::AlignedBox3d box = b.bounds();
+  // 2. centre: first hit of the ray along +x at (y0, z0)
+  const double y0 = box.min().y() + 0.40 * (box.max().y() - box.min().y()), z0 = box.center().z();
+  double hit_x = std::numeric_limits<double>::infinity();
+  for (Index f = 0; f < nf; ++f) {
+    const Vec3& p0 = b.positions[b.face_vertex(f, 0)];
+    const Vec3& p1 = b.positions[b.face_vertex(f, 1)];
+    const Vec3& p2 = b.positions[b.face_vertex(f, 2)];
+    auto edge = [&](const Vec3& p, const Vec3& q) {
+      return (q.y() - p.y()) * (z0 - p.z()) - (q.z() - p.z()) * (y0 - p.y());
+    };
+    const double w0 = edge(p1, p2), w1 = edge(p2, p0), w2 = edge(p0, p1);
+    if (!((w0 >= 0 && w1 >= 0 && w2 >= 0) || (w0 <= 0 && w1 <= 0 && w2 <= 0))) continue;
+    const double s = w0 + w1 + w2;
+    if (s == 0) continue;
+    hit_x = std::min(hit_x, (w0 * p0.x() + w1 * p1.x() + w2 * p2.x()) / s);
+  }
+  if (!std::isfinite(hit_x)) return error(Code::internal, "bunny front: the centre ray misses the bunny");
+  const Vec3 centre(hit_x, y0, z0);
+  // 3. candidates
+  const double cos_max = std::cos(65.0 * 3.14159265358979323846 / 180.0);
+  std::vector<char> in(size_t(nf), 0);
+  for (Index f = 0; f < nf; ++f) {
+    const Vec3 n = b.face_area_vector(f).normalized();
+    in[f] = (b.face_centroid(f) - centre).norm() <= 0.075 && n.dot(view) >= cos_max;
+  }
+  auto patch_neighbours = [&](Index f) {
+    int c = 0;
+    for (Index h : nb[f]) c += h != kNone && in[h];
+    return c;
+  };
+  // 4. smoothing
+  for (int round = 0; round < 20; ++round) {
+    std::vector<Index> drop, add;
+    for (Index f = 0; f < nf; ++f)
+      if (in[f] && patch_neighbours(f) <= 1) drop.push_back(f);
+    for (Index f : drop) in[f] = 0;
+    for (Index f = 0; f < nf; ++f)
+      if (!in[f] && patch_neighbours(f) >= 2) add.push_back(f);
+    for (Index f : add) in[f] = 1;
+    if (drop.empty() && add.empty()) break;
+  }
+  // 5. largest component
+  std::vector<Index> comp, sizes, first;
+  if (face_components(nb, in, 1, comp, sizes, first) == 0) return error(Code::internal, "bunny front: empty patch");
+  const Index keep = largest_component(sizes);
+  for (Index f = 0; f < nf; ++f) in[f] = comp[f] == keep;
+  // 6. disk-like: fill holes, then make every vertex a single fan; until stable
+  std::vector<std::vector<Index>> vertex_faces(size_t(b.num_vertices()));
+  for (Index f = 0; f < nf; ++f)
+    for (Index i = 0; i < 3; ++i) vertex_faces[b.face_vertex(f, i)].push_back(f);
+  for (int round = 0; round < 100; ++round) {
+    bool changed = false;
+    const Index nrest = face_components(nb, in, 0, comp, sizes, first);
+    const Index outer = largest_component(sizes);
+    for (Index f = 0; f < nf; ++f)
+      if (!in[f] && comp[f] != outer && nrest > 1) { in[f] = 1; changed = true; }
+    for (Index v = 0; v < b.num_vertices(); ++v) {
+      // count the runs of patch faces around v: transitions from out to in along the ring
+      const auto& ring = vertex_faces[v];
+      Index inside = 0, transitions = 0;
+      for (Index f : ring) {
+        if (!in[f]) continue;
+        ++inside;
+        // the neighbour of f across the edge entering v (v's predecessor edge in f)
+        Index i = 0;
+        while (b.face_vertex(f, i) != v) ++i;
+        const Index g = nb[f][(i + 2) % 3];
+        if (g == kNone || !in[g]) ++transitions;
+      }
+      if (inside > 0 && transitions > 1) {
+        for (Index f : ring) in[f] = 1;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  // output with compact vertex numbering (first use order)
+  std::vector<Index> remap(size_t(b.num_vertices()), kNone);
+  for (Index f = 0; f < nf; ++f) {
+    if (!in[f]) continue;
+    Index idx[3];
+    for (Index i = 0; i < 3; ++i) {
+      const Index v = b.face_vertex(f, i);
+      if (remap[v] == kNone) remap[v] = out.add_vertex(b.positions[v]);
+      idx[i] = remap[v];
+    }
+    out.add_face(idx, 3);
+  }
+  // verify the promise: one component, one boundary loop, Euler characteristic 1
+  Adjacency adj;
+  if (Status st = build_adjacency(out, adj); !st) return error(Code::internal, "bunny front: " + st.message);
+  const Topology topo = compute_topology(out, adj);
+  if (topo.components != 1 || topo.boundary_loops != 1 || topo.euler_characteristic != 1)
+    return error(Code::internal, "bunny front: the patch is not a disk (" + std::to_string(topo.components) +
+                                     " components, " + std::to_string(topo.boundary_loops) + " boundary loops)");
+  return Status::Ok();
+}
+
+const std::vector<std::string>& builtin_surface_names() {
+  static const std::vector<std::string> names{"saddle-flat", "saddle-middle", "saddle-steep", "wok", "bunny-front", "bunny"};
+  return names;
+}
+
+std::unique_ptr<Surface> make_builtin_surface(const std::string& name, Status* st) {
+  if (st) *st = Status::Ok();
+  if (name == "saddle-flat") return std::unique_ptr<Surface>(new SaddleSurface(2, 0.15, name));
+  if (name == "saddle-middle") return std::unique_ptr<Surface>(new SaddleSurface(5, 0.15, name));
+  if (name == "saddle-steep") return std::unique_ptr<Surface>(new SaddleSurface(10, 0.15, name));
+  if (name == "wok") return std::unique_ptr<Surface>(new ParaboloidSurface(4, 0.15, name));
+  if (name == "bunny-front" || name == "bunny") {
+    Mesh m;
+    Status s;
+    if (name == "bunny") m = bunny_mesh(); else s = bunny_front_mesh(m);
+    std::unique_ptr<MeshSurface> ms;
+    if (s) s = MeshSurface::create(m, ms, name);
+    if (!s) { if (st) *st = s; return nullptr; }
+    return std::unique_ptr<Surface>(ms.release());
+  }
+  std::string list;
+  for (const auto& n : builtin_surface_names()) list += (list.empty() ? "" : ", ") + n;
+  if (st) *st = error(Code::invalid_argument, "unknown built-in surface '" + name + "' (known: " + list + ")");
+  return nullptr;
+}
+
+}  // namespace nuc
+// ---- 52_bunny_data.hpp (implementation) ------------------------------------
+namespace nuc {
+namespace detail {
+const int kBunnyVertices = 1839;
+const int kBunnyFaces = 3674;
+const int32_t kBunnyMinMicro[3] = {-4958475, -3149, -3729833};
+const int kBunnyBase64Rows = 515;
+const char* const kBunnyBase64[] = {
+"koZfS+sB1tJfWZxbfysCfSxkrlhUYm0CLrdj+YBPXj8CiRVkRJ9M2w4CaedmEmxHIR8CAVNoM+5ElUYExH9g/zs8goABYKNhBI43",
+"Vh0BcWVcwDBANhYEYUBddBlWecwER/5cZjpgb6sEA4FaRCgxE4EAeDhT2YQ3+eABxtdGKCFjCXMCWENA8nFpm0sB7axKG6hnpYIB",
+"I15RNfxw9nIBBedNGppzgT8BOj9E9xgzj84AKEU1Vhk4lZID9SY2xkM72dUDgG45xVI50PAA4ww/pZ41TOIA9DE7vgYE939NjNVI",
+"vT0Pr5F2WHxEUCED9oZRjg9Dlhs6XGmLAUozQM0JeDMs/68/GVA/jCWOHM0xhfdM+gtbS6JS5pg3GWaJnd42dREJee4u0dVOUc4s",
+"UctvqkRD8glqg5ZdRDtA5l8ZUkV48mpOt2BUjp1eaiVDbVdZwadeSQ4+VrlQERRe7ANLic4Bz35VrvJbeExsCBRcmGU8FgVWCgBc",
+"TdBVmbs/coVVa/BUjq9dbD9f9uk+56EUqZpw9YVhGNNCXLs9lmYhBugcOryDBkcRNL4qYV9oSH49DmceWmV3X5Anx+Mnov57fCc/",
+"hyM9mK5ZeIFOZmcgLEd2L7I7Di8ajV93U50+d3pI231bnQRMdiYd9LOAJmoYiDlhQaVY6yZb9eBKUpdcxohD+YELaz8pPM5DVk0F",
+"OtdgeSo+Q3AZKwmODPEFXbsZlGRzeXMVJ/sKdTRjMYFppnUPmV1hM5VsgcsAVoxTIvtMKAgVisd3y71DGzYtIHNlEGtDyA0kif13",
+"sARFeoZLHLcETbo7uDdLUdcEifw00yslnXxzXXFU+gw8lwyEcNsrKjMRr69kiMJq7vkNeahoYJ1nDwMMEwlxBGddGT2H2ok5vFE6",
+"N8BP3+xc0FRPg/4Yk5yFzwYZcwRej7Vf4EFCPGwIQ5wtZPBFAmwa/Pxklr4y4fFQi34YC3hu900PmLluAXRiY9w4lBkBLatSJzRV",
+"NJleTUFNl9qPfxYhy+5SMChawJxf8vxG1y4eoTpQNssuaIQBf/xf4l1QvrMcEN9GokwrN/JEdIN9KyQtyxoON5902Nw+XkMTR0tf",
+"ILZsXQQ5DtF2DOk7fZBWVONd5TBSyLwDHxdesnhAHp804foNDDYsGg00jpUf7OYrZVISG3RY26RtZPc+zRYDsSJTIO0cWedyykAh",
+"y/tZhy1dx7JUYg8OZNskI/1HUaEMa0onIrlJaxNBWAmMpmEqtQY4zIUQNnMtHDVj6osVpQ9u8BhjOEwfHq9w0/pZvyxZvGhamjdB",
+"aVtaaz1LA1JfsbIe5ohxae4UP4FxGLciVK1JDfJCSqFliO87a1cEavVpzPwcYzZ8Z6kH/1iDrx5GHlxNP3gYhsdvs10jDPNZIste",
+"nv5Po188WNU2BVMhlSASpyJGqbVedtQ8IhUB0fhGs9wETM5oGDBcVe5E6It7itEvlxEtqURh4N1RMkmUQXgdMew969mE17kS7ZJZ",
+"muxAsbJQfUZbg75U//BeteFHSqBaz4VfH95LNLBjgrpeZbw+pTNd9T9eBEFSgDkWggNa6adtHQFck9BS1mlg5tY/RFeBzK808meG",
+"aXQ/b/c+WG0/qu5Lg5soz/weJZYJImlcfWV0M8c92T9mb6cISWNIUCc+DNtinLhf2L5EHbNnyORcLZQ6vg9fPThbjOxXK3AWLupE",
+"2Kxgp3s3HTMXAlsuHi07rzIZE58sxE0YI31ps/gx32pgu6QGZdVn1joZqilYZalsK+6GigcK1dQ6RyyCm9AFToc9M7CLjGAMriY8",
+"UKyH4FUITLg+ow6JujAyph1BEhxojRFLBvxhCMsC9zhjQuNOK8oWcTw4vR9j11aDK8UaVtVZ8qZdC3gx9YJybwxJw5wEjN4vi/MG",
+"/acyXURGJTA9lqSMVYsurIteHgFgmd9I6udicLRfAU1KcpRhDb9d3XNTYnqEsAAXY4RZolJqF8c92w1qc1UuPqxufi08v8teW3ES",
+"vu5tbNJGOotb2e9AWe4d3BU8eyplggwZR4M9SWtjwMYXqltBnfJhkdMb2LNFkRFifkBipKZHPShk3f1YyR4U+vNuhhBkSQcOWnRq",
+"RW0Z58dsLChj+8WEkOJEBFJCQlyTHcAXQwU9eLIZqmQyswBkcZcfWBc0mQFm2ohdpwobwTFxD3xhq+87q+ptmG2HKQInpjM5y11W",
+"0VAl+JFyLIFjhy8jRsZw2feP5KERHLE761RCpPVXH09RQVMc9GA4Yzhl115nBK1UvTtdc3eGcehAaltEBIBeLrM2JPhwihNoFNQU",
+"8htsJzZggFM/LrFr67Nl+E0+7N9q5VlZRC0drVJx/bNCKUuMdEkwuVdIu6JWKbxXmOpPlnFdxFFAK/1hw6c2cV8aMsUc0h5BJ3pj",
+"dfOCgF1HhcM+WBEdRpmFl4gMvIwjPcpEuvViskFZAhROGdliNwwfi9EuaaZkk5lYmZdI9R1lewMZxoCGNWYVi59NCo2G8YwkyE1j",
+"IHdFK1glRMtkqhk5sG9uU79eDHoOrAJsicqF86w9P7k5qUpifFIKERZoKVJYHoc3+JFx3U1g6MxP+p9hs8xtycpCa/BmJHKQtJ4N",
+"4kREe3CRcnkPdX1AKaaH6k4amMZYwpdEGHJb06RFp8MgTDE5nDlmfNsglm9AvUNkoV8gPFRJLbZgV8VmUNsfp11vLGmJA2EWSg1Z",
+"dHxQRsBaWstVnfcfPmgqbTdjH90iKZoviUVlLqojk109GjdlhGQkCl1PUrdesoFcltIijrZxlG0FOsJBQa5GPbEimBkXqBNBjxBN",
+"AleBV74pMx84pohVUlVWz/k7O/A+yoAjchsmangyrglmEmgnxOI3uvlldkphSnspGKhxGitYJAst+A5zNfRfAKwLNcxpCzRmythQ",
+"pqJf1jFahT487g1v8XMkkrcJXV9kx+soYpkL1ldjMPEsikRwJ904cd9ZJvEXbtlvAbheKbUX26Bvn49u7i8+6ZZoV2kDcfRqxrVS",
+"0T4WYWKGPUEaJsVCn7hUxHFXujIvrwhh4vRMkaUaHE4kUEgwZJhr7Vo17oseFhQlYIkqBydkyoIkL7ZKHvhfdc0qnQpNaIdeWo1k",
+"fjwnThZxPHhsqMBHesBj2mdTX55M/URjUa2KX3wcJqlXskKCWdREK8Q42u2AqmRJeo1Q6BxVRdkYLuxvNo9cmssslr5yF+Mrh8Fq",
+"cj5E8IKVHBgVI1ZHq3WCogFCAPQ0GMNba+QKAzdpzXodALZ3krNRlOVNe2tdUuRH5HksOvEnn2pj6YcorI0uzLdl1WQplZ0+ndNk",
+"P/NroE9NVSlgNY8147V01cA8yJRynTlLv1NfS5Aefxx3IrcdfmRoPM5G9RdlP+osw+YzOQBmlfco6NlIg8Jg6Kgq5jx4sqFDCKFI",
+"o+ZYsXNTfx04EpkgENsqh8lq/etA7MVowjVian1CjldogzZUzS05zTxxaZIp8iIQN9BcZ/8aUlZ1nokSK4US+4h1FjdZpdEo6vcr",
+"Dddk0csqVhBEksZiZfKWNKQZ1s1DTRmBdTcIaKdTnIJnAntDl+1nVop64FUEz4k6LudDdasSCtRkA8QbH+qAapYfIkgsjCItAh9l",
+"fJosGmxSS7laIDkaW8tsRgoueCgvevZ5X/JAjX1eWmZfXhROX1tI8gN/isArYO0rCls5XJllrWgwo6pB2LdjvlQvqfhNNVRdUYAx",
+"l6dUOIBXLvFlsCNACG0jRaRO3V8BM80kKO1gaQcuh4hxwFJFhOCBlrMpul8vAJQLRPxiclox36s3ROxkrOcuhz1L7odftSM8MdJ2",
+"o3I1s4Awvsojnr9iWpAviTo8sexkf3xh8HtT1BxfM64sSWQOOcFgJxIy/5gSRLRgkxgxAUUryA1kLOeKm64J55dA5laM9QYK7YtE",
+"I3ovTNQfmzxhz2SJJskwPupFtsszsNZ7p4k9kHkwYW8bC59gFt409LUmbJhjayQuTp9HYHxh5cg0ZzZY05NTOjsnqAkNFc9PuBcv",
+"8Dx+/uY+3b0EGElnHqJFIXsbE0QFM8I1xVMxA5gxpOlk9Gg1BEo+DjFk3+oyavREy2dijyIzzxpLQiZfhto0XNRUWE1X5k0xZlNx",
+"2hk5qpA2t8QRBzNhgXI0P3xHVNJgtNoKuakqxP9LeZszcGILMC1jksg0qDMhD8ViQxI1amYvX5ZkPKtbeR0oQYVyDMk2sGIbBQti",
+"TLQ3o9IjgCRjVUM3yr9Nwtlcp9QzQvJQ47paqQY1tVKCOeo754E0O+yF7go6DSo1SNMWwjdhl5xx5OAJB98qtiRYZ38GO01pJV8U",
+"+8ppfjFnOD1lbO01ULdvTvhd7sZWYAJdYPw4PvSG70w5aAg4KMI6RXBlwXQ4nHRJnrlfmWNzfxJVV05X88dNWT1YM55YrFM4Tn8w",
+"MgZl2+s34cI0x1dla/gjTYkTYRc61pxyor03pC9phM47WBcTFq1gBv83hAxDpwtjIeE72MFT9JpX45E5V2YW+PRgWbQ7LfEmNwtj",
+"c6aMIGMZ2bRXYPw8DEAab49gkLg7FRMwUHtkrQw+wopHKaZhIvs7lZZNfDJd1ZeO/78MI7JAOi88bF6KsTw2SxA5oDosEgBk4NM8",
+"aq9DTnRjoTsiJwwIT/NPm/1A8DIXk0hhnu850cQflHViSsM+NDEyoKJmNPZbgdlDcJhmE2mIMr44aJhI/PVkqdA8wbUfRs4NLW4l",
+"wx9EtMI9UtUh4iViGwBNf388mWRtScM/s984vpZmNp87OjI6rs1lvtFBufhC+LdkrSAeXEuEOZQAiyZAclIm8NVjh+0EePA3FthG",
+"CKg8ZwE/22VlHK6Whh4drGRC8guW+msa0g9AkTtvUh5PiitefK9BmG4iPY9jy10UuA2JyVgTdCQG5AtedDQ8t0UAxaZY//lK5SR+",
+"Cbgk8QMrSaNUpS9QM8MpIoBsUjRTyH1c2MhAer8LoPdqgFdA3SEefHVh7vkBL/5UECFhp6MWEMCEsM8dvKxmxrxeVDtNuTBCHhI+",
+"NTdm2Mg05EIj1Pkp9DOK0pojGF1S50RpXiZeiTFHR1gosOgQJpFSzvIhljF2re1Tc8JESRFIC7xiVMFB7ppLmbBfUlhEsxWQxZcu",
+"vkwpeCJkjKA5BixMOPR+9tssptRDpj0Pf5po6Wkj0OkP6xpC5PdilhxfIL9OJz+JA98na+ZPd1cVUUF41aZLm+oFDrxL4rNFEhFF",
+"sL9OZ5BePD85nKpFawkmMxc/F9w5sP4gE20cWkFwaEcp88QNXH10WmBYoj5HwixS9nRc+49l8K5dhllS1RVJX0ZNFtpg0zN35YsY",
+"IyUm/MYGgI1knUs+iqAkLCt2P6RMoz5kSW9al4VYpLuHNj0zFFA6JytJdSARcPJo6rBM0FwYEYVsRMY3xZIj0XkpvvlEY0ALmcRs",
+"NQwFmIc7TuBFkAlQ7po/CwlrF18eWaOBbJoD8/NJPHI4n+VuFo0R4AKBU+Igs3lMOd5URy1cOAeINAIuE5w6389Ajr57Z8Mu8D1P",
+"24IpNLZxoS1LmzkqLLhwMGVLJsZHz+1jI/FOuN9MO3Bi3PZJmnKB8gAvp2GIA5s2lHA+DahR7U1IesVksUqLLN0fuGJVaT1OvwoT",
+"ltdrXPdLx1owsbNxn3JPS+k2cVhxnadNAtpQq6tfXl0GyUNJ25RI3io4e7kTIbsusAyHsxo2wbg3LpKJX2IuwiNI8gxQY4wN9Idq",
+"5tVTyoMRSctsYpdUj2YVcmZuSpVOo7ofVBJv26xQHZYkAJpwz/ZRZX8xJHZyZEdVerxEUCJmLL1TBWFZykNZb7uFs5I5inA2+kKA",
+"W1hCXcgxHWxRWcBUSu5dFuhRotYb5vBvYqVWc4kh1G1xPTpTHHo1NjhyG95Uvr5R+aFgi2QFF/pytyhLz4NZleUOCiFsQRtXNkIz",
+"AGByS4VS6fo8SWNuOWodC1RyCLMlvHRWIodVcRBeG95VeAoKjvNpZ7ZU/0Ip7MNyeg5is3MyN4dxJEN+cTklYExgz2x9Vlwavadf",
+"T984VKJ57zQ9JgBKwPyEWtks/36Pf88bxdtVeilqaNwi7ztuaKdsZk0g8kNskD2OWIMVQ0BWSwaV/wIi4DxCOmh1MdML0zYuEp5o",
+"Kfgro5dvSw8ZXmhRE+5pw9MYpuBbI3drvDQWNO1icRRqxpkuxcpXlRtWtDc39Vw2sDcj+bk7u459z3s577xkYYMvaZFwC5aIsUs4",
+"y8JDirtm4UQa4fJtETAXMQ9VkzdtWuORiT8T8Z9Rv4k9Bw15OQQ6Do448r060Dsj4l4XcHJNtVpms28bAu5dFqJnJrqE92wzYg9Y",
+"ZlZbwK5A3oVq8o+UKdkcArlQCwYZMcxm4W1mfFt4YMVLEJFbrEyAslwr+ate7JsZQMxMY3JjVr+JKrotaDpE20lQ4/CE9con5ypP",
+"lxeJjtAm5n1LSaOLmO8oMMIeqi9VOpxlSqob9ABXO9RpupcdU1Bg/IxjHJIarL5iWTtmoSUdNsNqO/FgGcAcw69lCyZidsaCJRIn",
+"W0xbE39yPIlFYQJj3PcxoPlwnb08ad0w0u5xyL8/eoUdTqBOLLVhwyZ7L+YoU15jiux2mfNFkxVgpEgev0xulSpf7qFCg2uFtDEx",
+"2GGFNzof7eVXH39+s14zoKlgXe54RnESgaFfeLNLKV6TgjokbNVzV/kIwKxfxaMg2axNs2FfjJRzLmxRGWValuwaDzVL3bRgZ/Ub",
+"tYpQyddl+ChFT/+BkUIxKG12yDgVSuZiNgscJG14o+IOc+RzaT8ab45m7B8gPXZm7f5dT0Qg/kpq84tdy7ZpfNwwK2Nu1BgmffEF",
+"i9NmQbRk25wH9SNnI5UJdJhScEw5iDgfTU1bDlBkNqol00QDWHdmg1CC621JyRtEWsF0+nAoXp9oV95Iee18risvZK4pdNUGod9l",
+"3KtAvN97wi45QQZ0gehBBGdkzxtIrGeOOuUqmLOV6oEWd99CPc91X8seZAtm1c4gir9RgERh1BIhgM9huspfLyw3BW8GanEffrd0",
+"QGZVlUg4vcSShfIYSw5TfgN2Su8tTWNoc5tFtdGIDyMufv5w1t0pAphrgl4CJ9dZQaRgqDEjoUkZgetPsqmHV6s8XZtFbUBsEKEO",
+"GXxmfphx92IfPJVoecJFduJ7Ry4zNCUiwdFvl9xaOVg2TZh0rWU27S9CWPZ5jLU2sywj4XlXSJ5h9wR6+yBHl/xcpABw3VQLKXhj",
+"pt0nvpZTAj1dRDklf9RcwL5eGr8jk2loLUVaJcUo1T0CqSFjeNsCK11jdkBJx2GECGAs8+xYBeNxdBQuQzRry1ttL9sXT/9parp+",
+"iX8PuEJZSiZ0cc8x415pt6cnDPhYopFdVt0tY5AIZHNk8cBGMrWP/Momdo573XwVZmBf63NioDUb+i1wxbZ5aOQNNpJcxzx8XiIS",
+"2M1ctjRk7nFMhAliPJQD2FtoIaBJGSI84lKHWaI2ldiTi5IS+a1CfRQrsHxlWLtPbbomD+9j2hRZRicm97NtWNpVTxuAo0EExEdK",
+"wB9NlTGFmMYq64tw+h8lFBRrGnNuCl0Ss3NnTHl0240jhFxn0CIo2Y5o77pTE38XrOF30dY6KJIbE7F2gDg3Y4FvR09Wa1NYN/ko",
+"TOhc8SJbMhIGaxlFYihMqWV3sPg5ZrFlOXkqe1BjMD9U2UZ7IiUy3uxjEgN6wWc2hqdkxKtMb9SQvN0lAJ919+wO5C1gJsQqlpBY",
+"Eotasagqzphf3d1X9TZp0w0HVwdmRCB8AjRCqCZeAiOOfMEPltxS6cOGAxYvv3FUjNd3p8pARKZi7TJKcIWQW4QolX46JWR4VpMx",
+"++15u9IusCFlmgGE0S1GS4dHVq8dUCQ6HCcoD5s/rUuI1U0zjL1o2zYLoaNmp4eBBlQ0EN9c+Q1scpUJuJtlPxYsQTNcB59X1EAV",
+"CqVtoGZkq9B43k4kYxVk2qh4YNsbdotjOT+J6LML6ehS1D0tK1peMXRUADBLAr4LJ/Nr2EVD9o19DAY27vo/w0V+4/g2JLEe3R9z",
+"CJgytB0doeuKRn0EQeSATBoiBYhd5s9+eDBI75xWngCUogwhX8tP1vYvXLNcWwhRAuIS5DR+IOMpJSdpUbg4STZt7F9+/sdDAZha",
+"qolPZWaNbfUjg9809hx4pgsyXtA+FOQLnjMgXGBP4QVc0E863EhQC9MECM8wwgRFP0gHeQluLghsAhAo/htu35hpBtwQyR9p0r+H",
+"DAs0yZVQBb5Mlo8ESu1NAx8u4X90Q9tCgCclv2kLTy8088d3kLQyUG5m0J+UgqcXYidQSzwpgJNzPcVHSCx9lrYu0XtiTG9JXLoG",
+"Z05tg91j92NWgOZca3uDFqY5xoZYmgB3F41JuYFegw05+/x7gaUuwTElc7QoPyEpspY3kk+B9BUuOPx/eTg5Aj1eHpN6Q6c62iNj",
+"LiCCzlwweIVcTKtuABkyGyxsu4Ftwfs3D8xqUZls4WQ/SjEkxwhdh+VCFHsj6Vx/OAIqtBQsv1l6/aJN+9NXjo98VrYf6zRhxFd/",
+"R88VpBZcCVSH48woTJ5To6GAKr0dknhdv+2Ji2IQlNJWxoQ7+RMCPKtZRlhJY4NU5mIvVv58DyQ9TSVgGYNzbDZR7UoxKJl0sL8Q",
+"woEmRes4BOJ0aos5DKsogtBuvR85ruZMCyIDFg9r1V4843ZYbw42I0mAW1E+Pl9blg1QdXuJeEAhAOYQDP89nwovYcKCyzdA0hpW",
+"TdNtJRMtEI5t/PVOKM4G3bFrPTdopr8lyHRvPdGFm0sqnW019PlxcdcUrjhmWUYz1xR4IaE/RC8ZTY0rp0ErCAdKT/CH+morONUQ",
+"MmwrPEgyaBRyHbEQ8KFjaISFzykkuHhX56eJ718qHNI/okoeU0Z0hGUvuZEeezmIelMEZVJ37aEIdj5aLro6ay+Dnb03MZZAUvd4",
+"3Bgz+P00l1cUZO0uqmcJFGQxA6lTGl8ejHB5x/UYx+IbQdsGL+1FAAAA3uVXOP5OOJAcJj90GRwbGGkSIqRS5mJsrnkFxjJy94BS",
+"s/ZcBD4Eomc5K4weBg58NKsdhgA9ZztIP7om89kfdGgNWmU/+WYAuYpb7o1PiikeEQV8nb4jRTBRvgyJ0Qkk1GQIzIcurhpCvGN3",
+"pHsjOGUka6YC7NBVqftBd6ofQDgFH25SJiAEEGVnZ3tV/9QAJx1e309MwT93nGQPThMr4bl04D8D+a45hwoEQeNibRJDAGsHWL1o",
+"LzJAhCJZuCwDNtFn8HY8ptx6YO8u5Ig/SpJWwvUyDDd+wwoZOOQtgI4Bk11SOKtIA80dvM528GcsSUB7OyEf/1MobJUnMMwkdxth",
+"7/4e+6CFovACLV0ZIpR5CBUJ0poyZyE/CA0lsqVqQb0Cni4pLhgG2kg5DkhBPCCAuSdGmjM1IpIkYzF5yZ87DEt5X2wUYIUqKzRf",
+"+UMEyWwxYstGyXsEcCI8J8WBeA0zIzItr8Mc/8J2eu8UL60H+v1C92s+SpAELdBfTyJjimBV/HBEPSYjahIeVjt7x30T/tMj77IL",
+"30FULOd+AKseDKksYA5EF+MD7ppHM3R7fXkKogVYYq0I3WRy8HFDdj5SU3VAIkggluIIohMxEBU9jFABCkNXu5JF/gEC05ReoeFF",
+"nVGB1S8izJIuE3J7ZvgZGAYqHhsDn59SYERX6BMeCsFvwk4vyFISuwQyU48tT96A/NUmjDsuB38Gbv5GG61Ey+01rJABGBhhvtJ6",
+"/NclXGknY0IiU34MXxJapL9+5LMxaeIpuGcd/44C+C40Dis9Rv1Ete8kZhY+ZYABDJRMlauBZgwevHUwY2AFEs9sX01F8g8othcW",
+"jbNRMIR7Ly8tSYsnU7CBz+AudLEtj8uDVBgk6gEySbkEeZJwUHtHNMpB7/MCE/NrD31ug4YECE4seC4IpKptdmtBfwYE5BhQcbJf",
+"ALgFm00/OBJCxeAejsh45GwhNtkcTVV35JIw0gaGlVMxvkk1mU1yQPoESlZddEolxp4Kq8VL5mEDfSFuRiFMpS0efF+AQkATJ6lz",
+"wTEVFnQjgtGF5GE2vRtV6AqAwuQWcXAxPNSE/3U3m/MyqIOCzkMrnR8wK35FKexQuNcrl/sCi/tioeRShxQD/JhnPdZOzmkeLsqA",
+"0mgOBlx3U1oLNVsy0ROJ/lgtzChON6WDzwccXkI0a5Qf5goL8shE738nQP4OmABJcIEerIJ9HVQQ2r4W2C9zpE4V3YRsfdsGu4Um",
+"nGAakEWMaAgCz9ISmOyF2q4ZPeyDJF4yx+swrLtgo2QBJdIm7/sgQ/9tGro15U+DBRg+9nY0w8wFQVY7fTBQRVIg6awJ99NVwZYm",
+"Ux4OFrJUBFMEsltk7ONdynp2CfhBfTwpg/s3JogBZhRNYLgdY0Z8xS0N/oV87uYSCIkwUySKHNolbo89PqZ4Js0OkMQuQeoBmGNa",
+"DuNYro0qCslusVlHDEc3CrQuKwcl1tI7M9YJkjIfWsJzI2sBy5w/feKFsyc6ZlFT/EkeQrqAWcgJBSsnsepvQTdS2IoJhytFPSZV",
+"5toEkIc5cr9KV5qCiz5EMV9TbuCGu3Ia6UY2MtyFMRZBa7hKDWSOs7QMCnxOWqlxk81XjRY5rnSA0cRLFA5LXnOHpz86aKNNYFY/",
+"hfGGOlwqouyEFzlAY+VQHgUewpOGdmcH/w4ohtNsGphQAVuISok2EyFMkjCOyJMLFWRJlmyS0rsPIKtIQ04o10hxXjNNbzI8a5l+",
+"zfkswg6RMZ8PV5ZOhVeUu2AT9LBMC16WSa4f1hBMqOyId8kyoJpJfSyXlXEcqI9Gvj8q1ypq5kpMnTyW7U4a95JMRxMbhyl4xoBH",
+"PTc4HN0M5DomqhwfLb53Zi1Bcfcdo4x2x/NWa4MXvxCN2LYJaDgbJfpxOqhesN4ZsW+KZhULE00g9iEI4wJiTo8U4cyLersN/9AE",
+"s35azs0974gR6CeKHNMPvVwgQE5yy0o3rH2Ul5sjdG9LpmOWv8QhqqlHFtocK59817gnOgUcsVl7LzErlmiRrgckzzhPv56R338l",
+"A71D5ssTohhtfaYxpumTQOkk3ClHz9yLP84mnoBL4JwU53Z4VRA3e1g02eELmrUof+qQtj4m6LBJ9o4P4dRzuis6vZkBJu1d0DFU",
+"tSUDj19f0vVbQuWRgB4kbl9Az/EvBC9hWSlGFr9U129Ii7IkiUpo/6I1vcoczr6NA7gmIOhDy1qKogUqEbdGkM4uoaKB2Xk0VjAW",
+"zz1eFXYyMxAzSZpeyc9C/ikQGHd39oZJbLAcevUtoRspdPMgcMB3RlxNxJo4Dvpayow5LmBX8zpCKhNogjMRIrpyrgZeQzcy/ftd",
+"fHw+jVIxFTlfxLJJRg0PzQdFZUEzAXQI0pF00hxQ5yI3o6lbEKVMd9Y42lxcVI1AJkATlQZ3N7U+9S8ZGZ2IKL4PHC8tXfxk9MBJ",
+"9YkaV0B/E1snPPoWEft+JYsqYXEP660tmaxaohEaG5V6KNEvxccsUgYYnIBdtfoawgF1wIVb/cAgK0x03KZZOlI8HPVZhwM6EVw9",
+"0TRbVr9GU8QErl5y6RVPCM1HY3obx9Voqz07DpxXespSFewO1Dd2GGZT6KdAEa1aefBAdyBFWGBaMmg8WcY1yV9dLzxH5Z48MK5a",
+"9Vg9XwEISeZxDutW/UETSMB35oVQ1+sX5193lZBUWCcfIAt4ni9Fm/US4q96vOMvsYALc/x1IwBKopYFgGNVoas8LiB+kkhNLq1R",
+"9AUWiAl0Ow9dLTwXHkKCUd4jnoxHsGhF/A8k394k7Y05mbUleF0dOjF4PxdMFOog6et38mRJb+p9a7ZPUGtJGckna+ATBVtINlca",
+"lZR29CdYOt59QqlPp0pDxowXpwN276FZ8CeA7MRLNJw+Xa97BrdRVBNOHxt3yH9T1t1UnYl7+5lS9e9I8QB7RRRRO35SEjQd2xMG",
+"DVdXavd3R+hUrxVQp4UR64t7flgrXkeMO00MYDlR8Bl9GNVP7OI9FwJ6Dh9UmmFFIt5zwHlYleFOgod67DJRtyI6+gx4NK1Vy4xK",
+"JB96lXNTT1ZAe9dx/hlYv3ZTYqFK3V0BSsAmV0Nv0Cpa4AU725dVvDdAiGZr6uYiZCZ5BIQ/gWJs+8FZ6GJV9sYCzu5Z63xB6zp1",
+"tlZWmCU8A1N17M5X/4dDlepyPJtZQIBKY8FowJ5X8G1a6W5vpplb47REGh4Y0bRxVnscaIduaR1b4y1PUBFwW4RarYo++httqe9c",
+"Ro9HU7pvGp5bU05JQcBpwNBcMDFRwUloxz5bPSRWkkwRZTKKwjkMK9xqdZRdsC9MBT8kzgIN6QRfInVKiskj66BuXehAmj4I879s",
+"YrtHU2ox4pFw65dGqSUWoAhnuRYqOcENvRYyJ40lc64a2NJUV1hQiG9DNV5mvsAaWCM14wgpAFdN2q6Ogw0hdwg/+4gNl7FnvOEs",
+"vgoTyepdKDxFdksjkwlptyhEtfg5+yppli92Bnk1c3YkjGMaduRCADErW5aED8YLufNVVBlDK4Uo+ANprNcW7SQvEophbpFBRqE0",
+"TG9pdLE9oMMJZWhqx/0d+RaIAAAAwPNEZXw1AzNtYgw6OoYNbKZjCisxz2gWSoRgEzFFi40xHg5vWtxDU9srzntsgVlB2bItB+Bo",
+"Ef06jDAJeBJoafQ9JVYrgD9knxgjjfgL6JFHLAApFrUS1zZN5kM+AwER73Ri/PlGiPIrdSxv4RMRsbJ3JeYqzQhJpFw+9dlo3wg0",
+"MegDuJ9kAlhIBGtK6T8mWQUYTZYwG1QqU/ohIuIFNxhlXg04sHUIBORls9ZMgNhAG7VnIFZEqzMblI1ktLpAQ7wSqJphX1NDHO8v",
+"WrFsWQsoc9Yb/FVZae5D6CEf4h9lZhBxSogSzIgiHHEbTjUsZ3ti4YcMpPRSk+xpO7lSFfAEtD421/FFdN0n3nlsP24cGvUDh21a",
+"qpoLzIZXdbNqeIZAYc0DNX9ALrUnvUlNti0qvxszcQIEojcifn0NGrtc3O9sI28U5R09w3Rhal5DPXSFO8ooQ/4JA7VoQ9pke7lA",
+"lFMsla8YbUVjQlEB9UlK59RHkT8EaT5LGAMSPecvKotef44FmxxYlfJmwe4SFJU0+aJgkOAJKsVPFvxmtlhChgQg7o8btUUdA5te",
+"TF0yxKIRBIw5HMFf1jlJLzofzrNrwoYS5+5Bmu9eCCcd2FADkIBVuUMIb1Nd3ztpvuE54RMHc1Qecrw22eVAes0kwAwXsWsFxgZA",
+"SBAHWbRiPNZlpO8W0qoCSeA+jywPeVg98ipdwHY3g/Ma9XQtxRAPoZNQGfA1534a6KwDzjhGw3YIy2s7dnpVTMwYIkgFwf9CDA8H",
+"yZlBmeBRmi0UVCwqBvRcyDAHBV0201pSYKQDXfZuCzlSTBY7KuyJYR8unvUnMngYWLwyMNQEwr9s9EpXLs00INs67gIkN8ALYDZI",
+"r+JX0xsc+c1ZFcIxt/cJ3tdASBRXXoodq4cDgSxJ3+8gafwHKCFKZJ0Klvo1yL1Xrj4L6Ug8jzhZqoYSbQ9DhXYvwjw4Y3AC8FUe",
+"PVkUTskoiYYw990LwEovODxXf7gN7r1BBfxaur0gB9gCRNJNViEO96M1CilcHRVLZVkEgAFBgcQDOn5TX/xjb/wGryVqBgtgQk8H",
+"rCtug49bLY2I0cEHvtdDplMlpMZod2A3EV8erDJq90EzcpNyaAAwYWchUEIoksg1BGQl7CIGqXdlvM1iCFYKYYJs951h3GAsdmaA",
+"ssM6b0wmzF8RTOlFokt7dLoK+q40efYDfahbREtkNOY287OGHNMvAOFcqKoCJIQ9OSEJXARgoo455ghhSnA+8C8gle4atiOBk5kC",
+"CE8brIWHVm8B6EEXOwWOmxoEIosY6nKGi08FlDsZZg9/2CkGjCUV+BaOsfcHUlgbTDB9rZIEFf4WyzCKeMYF9CgZy4GC2mkF09MV",
+"kzuG0ZoJb0oU+hiJyvgJChYXrCV6hcUNgKgXo319pIkK+9ITa2qFkQ0OiHwQvEiGF1UTDwYW4ql9TvwOINwW9fqBlRgKVLkX0eh0",
+"1H4QYiUWgyR6poIRvp0U3sh87kMUWHQSMeN/mu4WCf0TEsiBgQcR1P0kftoNxcBXNyZhybJXnzEwE+AQztSCwwQVKm13EwlSMGo2",
+"9pltEE5H17YocpAGm5lKG11NFZ9fqmJG5UMl+bEGckU085VNCH4Vic927lAVRcxc5XFd5Jk5J2sUlapzmuIZmng/0hYov4Ea2HUU",
+"Oc92cpwZ3qsTrbN7q9UYSkQQeU2EsdcXsHVD7mYEHjk22dE+Z2YyNBscQApAt7I3gHYdI8oTBfB3FWkcYFoQtImCFhYcf6NCArIX",
+"Sb8en9Q/RyodAIkgWf08JlAnbAofE9opLmsU4JxZuR8FDxI/9IlLKwpcgHkEBxhRAcE8O6Esm/Qdy086bsowutEh7YoSTxx6Qw0g",
+"RMUfx9RK5X0rvhBUYqQ7neoZuoZXhzlM0lwmBLlhJiVBolMjeRpf3CFU+lQsXnc+Qm0jtO8eCRZC/1g6eFAe2KQQAdR+164c4pxk",
+"S0xTgR4s19I7qsgmidEh4awICV1I4NhSUGdMfcJIl2MllxlCPH4Uv5IgAHcTiq10o50enKAQLN58atghs+k/YhAXWkAjRUo6+kMq",
+"xtAiNpllXUFYyKgxbDBecsEETmRVIYMxIr8FdZsl14MzafEIoJAlTj0+2tcbrt0knJRTEnJZ1Bcznh4ShWsleuM2I/9MdnACCXkh",
+"7UY9M80g8zgjewA8IaUPWm8nHPM87icZOp8og7w68pAldTYlZdQ7nj4DOV0dpNQSkwJ0N3slkdwR/WF5zwAlePmFmhchiiQ23R4n",
+"K7IEojUw68EnCfoPMqRYiEBHOSeTqo8pFa4WZt9uo20oSro4jeIOawMqBoEvDn4Fs7gppTcortN4JAk4syo7QE0h9BMnPNWRLfUg",
+"cTA9Yo4D0lliEkxYoC1EL3aQRfEpIzItp4gBJTotikw6m94c1EQrFfpF75tBOo4i1NdIX+pWk3sy/WkSZC927VMoQ2E8ftsTxxsr",
+"F7EVRsVtKOEsDqESPqlylZEqELQwGUMKS5crQCZ79g814awne/tIwTo6DaoZIS8SbydxSIMudf1BDRWQwe4s1MBDI9FIKLUlZrlX",
+"ZFRAv1cg7EESjSc5bl8t1lpZDbdWYpEvUY1tGZtDbs4lCotABkJZl945nqBO8RCRzEoiYCVKQEKP8Z0jfHlVxIo3EqUXRU9ZhhVa",
+"Ynczx0Nzi6NIbEgrHJNcyh4839cbEQZqa2RYxawzIqQRodx08IsvJFtvV8VLASIr05NNWUk95TwclmsNA0A4qh0ybphrDUBQMjks",
+"Pi9SBoAELVZMSExvRSY1LMYgRURJKAEFj8AfQXlDX/NXms41Fahi+D0BxNMq9Vsv9xoCvxdiGIsPP2UwaeIwKdwOb+gzzcYwgTUP",
+"eWVA7nIxiN+MeVQhY0I7KXtErTFWgjYywFVF3slTRqMuVSxKoExNuuYnF/Fdxc1Zlu8ypTx3q6NNs00xuX9bKhA/9vEeZgdm6WJN",
+"WK4oSS8RwhooUSk0TW0NfeUu35I0HmYNkGI8EjEyCVVJuI5QkrkqKO40n0eI1mU0CT9XV7hOG1IouZ4OPMwqKlM1GjAKtmI63fQ1",
+"1j4LAf5A4wM2eJ0NhQ5IrdU1EUpJuT8+GIof9kR6rmdDKE8sVHAyMDSFEfwySjsdEZgI0Ps2c4Mm1RsRbqc1/aAjkzMceJU0cBAL",
+"f4c0A9E1OUR181g6SGElknhOI1E/9F8fGP03/5MJSBghz1ARB7Jw8rIyBu9SMFNN63UnmI0QNahLXM00LUFgMBtRV6Ypi3kshb+A",
+"TkA3T3whID0Lm/A2stEIZvY3x4k4XctAwI5R2Kcs8TgPVadtIhs3RlYRorx1dOU009knecZ7teA5yI4vBO6DCb02lPwjURYPXj84",
+"Kg4WyNEhMj04py4PfMQnp603+a8K5wowA4A4R6IKmWRMoeU6U8xXVxA9kdUbAksZRusFgB05x2MhY4ENqhc6KOwW3Hgep4E9iOEH",
+"7cU7dKA7KAYJI+5kaW87JM4acdcI0oY6OTkb3uMJ3qE/q+8dKWEL1l87mBQi/lIZ4FQ6zuMZG9YePtU3nlkKqP1E8t046m8HW8Ra",
+"3bQ5+n8QU8gkmRs9+PUIo/BAgBo6OcQXM00GsI082d0H9841TCU7y9sFXpxQLFA+uCoLP8dtcQU98SAMkW4raGc6kY8GGoVM2hlB",
+"TxRRb3xWGywwsvBx/TRVHdg0TapywH437yUjw1JoHzpFaT0mMDVx/sxDfYYnaINtuDFU510wqzNujJZXYxY1AOd4F0I60oQno8la",
+"kPtQ7qcp6ZB2KW9FcO8q1C94y85IUTAuznB9m2dDmt8uc5xV5vVcivc5ePN+fYg13nkqPYhz1ehMaEYujhlNEbVCw8Qi+d99kXU/",
+"C70tGjh02zQ++lUmyGh9dlE5Jncqt9BcTD5KensmJ81+/M1K53041GV8hqFHk+gw0s96Ah1OQ101IJJw9jU6IkEjuBpt+zQ7k3oi",
+"qVqJWRYfHiY5df07mUkNSWIjpjlpcvI6cDsg+0R5+6I+ta4p+HtJpotZoV83TEeIsgUjIEc63f98wng8BPIr6yVOSWxZKZs1X5KK",
+"mg4bzyg3fLBrEwNM/+MpVhqB33I5O7ouB2Rr661aPFw4s15KltY154YWviBSYwM+WsEcHxhkD7NbVJI2YM5Psbc6jTEZtNVPpa5P",
+"ErwpOWVFP+M7ZtkdzUpp54BVqG0v5DJNwGRTORktG5JDgUg37vkZqBw/2jxUdqsvXuUluRh125o4ae+IP7cMyLM4L45FLcdNYQMp",
+"l5ofCzZVneUw6tsz6WBcbh86xn9EZkYyXs4WAM9Q4/Y0B+MVgX8jkhhVbAUwnTJLUMZbMSI9Jmc9yPsFfr4dfA0jsztZu2ky9ApU",
+"O9BTRZgsWC0qQJ1enz43ObkoenxWvwsw6tJj2/k5l8QcCrZY+FcDFCkjGpEjWexQ4zQtLsiNGW4kwgA/uvcuMEBVuEguUYMqiExR",
+"AwAslwMppitalPwymsAtj+lZkNgyh2VamyE4YsgYme0s4i1iv0s93o4wBrlQi1Erj78sZ7VNr/QpOeAuE0FdDuc46DszUFNYbGsx",
+"U00ywtpLQgEpnjwzjwhbHQs2rGozh7tVOcIuHdqPl7wcSck5Lnct9DIOQXIwwSw2H05RsxksPgFpAPZJXBsoV88fv9UBap0y2gI5",
+"WeZVXKwwsn0jGpYCp3IxGr42PSRZh7UzLV479zBTzFcuhUY7W7ZPvgsrYSY63pVL+m8oEBohtC9FkAApoXoVRK8//5wsndIYLkNJ",
+"KUwuT10T7JZHfMIwNhQWk/ZNeYgxAxJntjUB8CM6mTUZkpFTfZsxdJMi+Rwzs3QmWzAP0zNPbWpo3CEQApNh4SQ1lRWQezgXWOM4",
+"aGiNwVcZvhc3CB+N1XwUhzk30QYWu9U1dAorjy0q62sgfe4tuViKXLIQuSs3a2uFgEsV8Yw04RyKaaMWyrI1Wmce28Fi3CAzZhIT",
+"a0IteyYvWFYZ8uchSVY08L+FrFMM3So3gNmEBzYQ/L40iFQcocg++o4pTjc0LiNHgK0miX4VyHAlGy4zvI8TGzgg3BBBmZYTIHVa",
+"Hs8yiFMpnIIrE84nfTsTPIdW1RczsZeAAEILCQE2Q+8OC5FW5c80JNod+jxC3CQpI3IYAdknPgcu07AvPFEzY0MlPk8tbXk3ov0k",
+"YXWC8FIIy085SgF/GZEQVK8zLOAX/gw7d5wqSrgMJrpU6HE2DCoIBNRWEOo42tE0hr8n0egnklcj8S5juuE0f3ETrBpowAY0d8Mo",
+"qF8w7uMly90yLfaAS9MwqLUT7/4gHgE9yv8muLwevUww5eghzIcijVEu6JEqqWo7+zEl5yIseRkzZ1wl6EQh4t8oL7gpJCQWRepE",
+"1/MtC4woZJFBAwUmu5N800QDFu4++ygr/l1K3Gsoor8oniQm9KgqAm8is8gsHOgnVu99E8YHA603DrUkMANyhJU4VXZ6D3QOFVcy",
+"zwEgwykejUk0Kb8Uqr5SvMgybmY0aUUBvT4gsI4uT20oWw0piq94V0QG6k03w0gyS00ZLmMupUoxffwQbjUvTNUr5VR1qHk2yah3",
+"XjgwBfIk9xci3mkGUvcyL14w3QV4fKAzWUwqlh0TEkgyOXkcjtInR8orqSYx5ik7f5oktcpyhIAGsvIyiSdlTQo2GIsbuPsnAXo9",
+"mEclp2outug9jQwlMXp3Uhkf5pMlDTAusMgu/qQmMTM/Tx4CEUdom9JS6U8D4S4i8u9y2M0d7s0hJl91//oozJ0i/G4u3KpHwFYn",
+"eJUXo5JZyQkyZ5NuveIBbUk4iOhtvT8CRCkzZRUyV4g2CqYkAt8v065CSpclu/kz4qF7HckwUE0xB4gkmdApif8lPPFH45YoNkAm",
+"dFRdLbw0wt9zbxQjkL4hQtMsOml87yU18qNuKVcMIQMln/dzl1MZV4cicWtw92sr2PYfdSVxaVEWo98gZNsxG3kwP+IlYTEvNesd",
+"/i4toMEXcykD7XM6KMluxSQajLofHGlvNecnUB0fvBUyw6ksu+4mZAEePC42yNYnLikVB01jCi8zT1ds0lYWae8eRX8aDpJO2YQv",
+"Bx1tRA0tf0AeohJv2B4iT94e8Ydr4H4nAj8dVyUqpxUJPDgwoEwrEBIclWYvHOgtXrQiGZMrCMdt9PwQatwhSHxq9YAxHGMdywFr",
+"H8sdXZAdpnIcQEpMG54tOsJqesAJ8IQj7+FpBcAZRfAd8+Fje4Ayzoca5TBp2PEOCXcgSP9oj+YSrP0eespljzgdJ98b7dholoUi",
+"7xcc2mloyngFMOIklj1lG7ALKmwh3eNm2VQrrkMbK49lJuIBNVwnyc9kOvclGGcar9UNlfdadmA19K0tbGUWiwswo3Zji10h99Qa",
+"6IBk5QEQcdoeP6BlmY0XVQgd/pNjtllKENYmt4RhUOwM1sMfWJJd9IAtGgEYYoJec54ze/EY+MVeelIXlCsbsVldyLIjmMkYvWdi",
+"rCwpGSAZlcEM2YpnP4Y4l5Bd5k4EbzEjn6Ji3NsFrlQjSuRghIoURMgcZPBeJ70p6C4Y/W5fzygJPckhpqteM/M4coAaLIYhPzhf",
+"iVQz0phaxXMZAK8Z4UReFgsPG6sdVr1fdU4dQfgZQRQdw4Eg70czA5Rag9UUcj8bxfFZ89czKkwXx9khy+Y/iMcnWK9Yg8IrOmoW",
+"3KNWl4oMhwAe1nZYDL0Rwswb8OFZQ7wdX5gYBIBUaM8ywNMVE9VYiysJ9wchcm1UgbkRVkMbXaxT8aggviEXsI9X0Mgj3D8XQqBZ",
+"Q/8nmDQXZbFTlyouB3wVUjhTgYUmSOEVQf1XnjcwSQYWn9VPtfUTTDQaEcxV9WQX16YZMAFPO5YjnXYVV9hRjKgK9eUe9r5RJn4O",
+"7sYcIO1QypgY290YBLMnnf4APV0xD94dsTAEy/lf9CcsHKwEvUUuYglP1Howqq4UDaZOtroGyCsgvsZFcJcESdJWBCxqzbUB19Ys",
+"3QZRM9mMx94g8PxLdn4hwKwVeGtPrFQrHPUUfDVjMKwD++5VlCVM256LLrkisqFLxDMZHb8Yer9Q3SUdNEYXKlVMfT0oDcYUFztL",
+"waQuZ3EUTQdMxw4zqdEUBoBHA9GJDAMmP5BLeb4MmxUeusJGj04WQCEcr09Jho+D4AsoNGpFxGgRvageRWdFEqQaRAkbakRHwV4k",
+"vOYVDKxHsm4oR/UU6UVIFBwxNR4VW9ZGKooKx64eonRDRxsN4MEfGXtJqkASe1IcDfFHYD4f67EXHPpE0TUtd9IVNZ8/r7wCk4ce",
+"DmBCwWQIGXQeSRNBi2NEjQQkKnNB2kiBfAIrKldAnpEQf6giwDRD0kglUDsYTZdrq2ICazdgLgNn/8ABaghgNvpnsvACOixkhG9i",
+"g5cDSoBmFVBH3KgDEz9tNGhz7+ABvWZIErdQ/pwC6JRoKfFP3cAEav9eWvhTnAQFo6tYhJtOgfgCFf8pPsyFlYEGs6lId8WButUF",
+"VypOjwdVtUMEdd9F5145hkICilZl4VGL/20KTyVOcSFZiPMEIlVYeR1p9bkBs0FYdmJkz+gBZxtdp+Vv57YBhWJTEC9LWYoEQH1g",
+"FdeJR58ImsBIDfVCxPoB71BmLyhaTOgElXBUPedc0tUB0+xHNA5swWkBIFVSn4NrWhgBTgY+9FN4GpkC9FQ997pTp9QE+tRpipZd",
+"BYgCLy5NkxEBI21Vd0JSJMwDZ91O2x1NKvRYakYEgDJMLvwPU+UjdlNM+5ZjmtsBmSZjM6dddmACFtIrUJpkjdQDmmRZKg0FZEdO",
+"VZlRsVaGG20IMyFPQSh00ZIC2uRRV09B/RYEfgtXzg9xZpQBsSw8elJVTGwERhE/2YZDPeYD/N1NndBar6gC73JCLCJKb7kEGgda",
+"AqxeDHUB0P9CWeBgoRUDKZg32qUH0M5MK4pZa+B33EgC5bVM2ipnRWcBBG4x4sNbWsQEHmtdH8NuqjgCZwVZMUZvuekC0MpdyiNv",
+"GhkCGKxBt3JwaLUF5CZhh/JcHHsEsZ5nx5NmkR4Bw58szZJsph0GRk9kkrVZRH0DkXIrRDMGzQRQjXpka91O4cQEUWlY7v9UvCIC",
+"d1cop7p7Uo8GeGtUW99H31oEvltPyIZaTKUEJyIvBoAIefJMKppf6n1VozoEG28shb1QosMEY5E6nL6CVOQEcm5DDI9+gIMFdrg6",
+"wyxVVOoExYMy4/pJcL4ETNtUI3FFMX0EYL9borlM9GUEumlHonZaxcgES5U0f3xYH7sEz2s6iGRDNiIE/JpSmUsPl5VF9fZb/yoM",
+"fkwrD/dRCzEN3P9LDNdixkZ0OAsEqk1W5XASIAkhr5JGG4wlIdgU2P5EJTZWlbMEBBFRgmwOQMNJDbVe6h8UTvUfCNFMD/sOOign",
+"mcJRgO4OVZkqIhhXuZdRndEEGf5SsaUXmbEcbehFtqITm25OV0tp4+cbuU4cm1E7lEYUJxhKHulhB+QaAGobbdI/6X4Sr1kjUBFS",
+"S1F5kPUBkbNB6AEa7OAA0bQ9N6QW9WwdzTdKB4AXL+oePgFREBcfCBIaXXc9ySYVo+IgPXFR0AwaX2wB60o3m04ZYrMcuH1NiLUT",
+"QE0lD4FXhTcfOeQbhTg4tMkXyeEl0p9cMbwdA0gA2BA6SBAY1mYjJNNZKoAYqpkg/0BVc5wd0swZlMRCeuwexakZ8ZZKe0oZdWUB",
+"Qu5B1GFgixEDUVBR/uMdZTMchZtRtmwhOnsAVeo1J84eiMQfWpNZM5gY1dko+lVfrWJ+qTkDJoFC6NV6PyQCDSxH/K8fLTMAkMU9",
+"eXghSE8bqMBSRVMfhIgdi+dVFbwb5bQiK6BbLZAffQImUDNgMYonnggAOYk2GRwdrBgB9T9Epo0hg80Xf05GbJEb6eUl5steUVAk",
+"CAEA/XA7KTMjS7EcriRXNuQesBYC2MxRV6VbCZQBaVooKHkz0P4A2aAj3r8o3gEASy88KCIlhikAlRxAB7Mg828hJ6tc5bArAAAA",
+"O3g3/YEqyAsANztAa/Yhjy4BqH5T+ZAl0ckgx/FdSCg3tsYAUu0hSkYkjMoAUcxH/lQfI1EBbZVX4fYjRq8emtVag/YnMXMAuY9P",
+"KkofQ6EBTjNdL8Y2gQABhOcocywuu2sAVmMyUmIirvgA4xBchh1/DzIDLodG6MYwX3gBTRUp0LUxYacAXIovaBcvGDsAYNc24jgu",
+"Yi0BUAlEyzQlTs4ANUlXeHgihZYBFaJgwKp8yTYEpqFOGZs12SMCblovfzx4dQAEfgVSMYE8i/EAFWojsT09snMC6CkozskqOowA",
+"OqFVlnsrGmQeWi9eoCk8R/ADEI4yYLEuTUoAl3Y7nnczPnYA7tQ/SmUonfsAvmtcGWwj7V4C8iBksM4rOQkjmtpg+DRAxukApfQh",
+"LnVE0zMBXigkfdBAOSwCMtkmfb489QUE6josRadBOAcE5XsrIvc9nkAE9+E2YWQsIFgBJ2FeXvJIlzYBeM0iWjdDeE4El9IvL14w",
+"C/0AR/VaMVtGp/ID66gpzlE2z5oAv/ZCrVs6t+cAc4NDscg1v+8AshdXGG4ld9EWnx1LAgB9BgMAjAYHAAYAyAKeBgkAAwCKBn4G",
+"CwCIBgAAqQYAAAEABQAGAIoGBAAFAIoGBwAIAMgCAgB+BgoAAQAKAKkGCwCaBogGqQYLAAAABQCMBgYABwAJAAYABwDIAgkAAgAD",
+"AH4GAwAEAIoGAQACAAoADABSAC0HEAcMAAcHEAcHBwQHDABdA1IAXQMQBw0AEAddAwwABwcMABgHkAYOAKQFDwARABAADgCOBqQG",
+"EAARAI8GDwB8BhEADgA8BI4GDwCsBhIADwASAHwGkAY8BA4AkAYPADwEDwCQBqwGGQMtA3cANAQZA3cANAQsBxYAFwATABQAFQA0",
+"BBYAFQAWABcAFwAUABUANAR3ACwHJgN6AtYBsAFFBSYD+wAqAH0AKQOTBBcDuQN3AjsDegK6BJgEnQAoByoHOADbADUAfgAmAFMA",
+"JQBVACsAOwB/BIIEUwBLACkATQBVAIoAyQC0Ay4AUgUkACUAxAEHA3UD1QRfAGgAxgPDA+4EVQBNACsAJABVACUA+gO3AfsDKQDh",
+"AOEBVQBTAH8AXQBTACkApwPMA8IDdABdAGQAYgBSAC0DKQBLAOEAKgHvAjYA/QOfAfoDTQCKAIAA/gI3A0MFUQJ5AD0CiQN1A5sC",
+"EgPoAusCZAApAGsAXAJOAf0CCwPCATkDyAPCA8kD4QBtAeEBbQEbAcQAoQCgAC8BawOPAZ4ASAEZB7oDPgA9ADcEZgFRAEgASgDT",
+"AIUAoAChAIoAWwA+ADcEpwA4AH0FOACnANsAkQOSAzAAWAE5AGYAKwBNAIAAMwRhADcEhQFyA3cD2wBsADUA2gRbA3gAXAJIA2oC",
+"8gJXAPoCxQAkAFIFnwVYALAEdAYwAVkAUQAsAKwDvQHPAZcAzQIIAlwAgQB0AGQAggYTB3ACNwRhAFsAPgBbAEcAsAKCAw4CzwFK",
+"AIUAFgE6A2MAwQN0ASoAHwNeAO8DZABdACkAIgWvAxUFuADmAG0AawOrBOcAhQCwAL0A7wLzAjoDZQBmADkArgQBAnUA7AIGAmEA",
+"eQTMBRgFZgGSAlEAywOgAuEDvQGXAMgB/ABtAnoAJAAPAX4AVQAkAH4AdABTAF0AjQCrANMGOQRzA2cAdgWuBZUAyQF5AFECfwB0",
+"AC8BuQJGAHsDyQF7A3QGIgSEBnAABgKCAGEA1gA/AYMAuQCrBakFzwGFAAQClAV7ALEAcQBeAzEC1wD4AIgAugAqAPsAfwBTAHQA",
+"oABVAH8AogCBAIwAmgCpADgEqQCqADgE0gCuAKYA+QXUBfQFwgFrA+cAjwFrA8IBqwCNAKoAcQCDBMQBgwA/AWgBLACvAIgDxAFo",
+"A3EA6gLyApcBkwCVAJYANQGGAXwENQC6ABsB9QKeAB0DLwGBAKIArQEvAaIAmgCoAKkAoQKkAMEAJgAPAUsAQAEgAf4D9gDcAa0A",
+"rwAkAogDtgDYAsgBxwCqAKkAqADHAKkAxwCrAKoAuADuAOYA9gD3ALQA2AXLBbsFkwCWAJQAPAPYAb0BNQBsALoAOAA1AA8BugDB",
+"AyoAPgWHATkAgAadACoHLgTMALIAsgDMALMAHQHXACcBtAI3AGgBwADBAB4BZwGhAtEASgLDAI0CeQBZAD0CygCrAMcA7gADAjcB",
+"rgDSAPAArgBpAKYAzQIUAVMCgwR9BMQBfQU4AMUANQAbAR4ASwA1AB4ALQDrAHMG0gCmAOoBtQDBAMAAuQBsAtkAGgAeA/cCLgTi",
+"AMwA3AC7ALMA3ACoALsAygDeAKsAZwHRALUAtgDIAeACxAOnAH0FTAD6AJ4BJwMABSkHRgBzA3QG4wCzAMwA3QDHAKgA3QDKAMcA",
+"aAHuAYMA1gDxAD8BaQD3AKYAzQDLAAQBhAHgAasD4gFXA9MACAAnAykH4gD/AMwA5ADdAKgApgCtAOoBvQJxAb4C0wBXAwYBdwKY",
+"A3YCqAV7BDAG/wDjAMwA7QDcALMA5ACoANwA3gAAASsC1wADARcBfgAPASYAbAAyALoA4wDsALMA7ADtALMA3ADtAOQA5ADKAN0A",
+"AAHeAMoAKwIAAeUAAwGYABcBGwAQBR8AugAyAMEDwQPqAHQBcwbrACwDJAZ7BKgF/wDiAPIG/wDsAOMAAAEBAeUAagC4AG0A8QCa",
+"AbwAsQBCAmwC0QChArUAcASxBU8A4wX1AM4C/wARAewAEwGaAfEAzgBTA/oAswX9ADsGfgWlAnIG5AASAcoAygAZAQABXAHvAPAB",
+"zQCsAMsAcQH4AL4CBQEmAtoABQHRASYCPgLzADYCmQOEA8QEIwERAf8AXAHuAAkBbQDmAMIAlQB8AUMBuwEOAaUBEAEjAf8AEgHk",
+"AO0AEgEkAcoAGQEBAQABFAEfAlUBmAADARMBVwQ/A/kAeAIsAmwBKwERASMBKwHsABEBGAHtAOwAygAkARkB9wD2AK0AGgExAEIA",
+"VAbRBBEGKwEYAewAGAExAe0A7QAxARIBMgEkARIBSgEBARkB9gDCAAgBpgD3AK0AkAN+A4ADYwJAAfQAggT8A4sDyQPCAyIBEAEr",
+"ASMBMQE+ARIBkQDUAPAApAD4AB0BAwEVARMBwQCkACcBDQHwANIACQQgAUABLgC0A84AUAEYASsBSgEZASQBAQEzASwBcQGIAPgA",
+"kQDwAA0B9gFUANEBwQAnAR4BpAAdAScBGgEuATEAoQAvAa0BPgEyARIBMgFKASQBOwEBAUoBOwEzAQEBMwFgASwBLAFgATQBEwEV",
+"AZMBYQF1BE0BjAWpAS8AYwI5AUABVQB+AFMAgACcBCsALwF0AIEAGAE6ATEBOgE+ATEBvgC1APIAywDWAIMANAMbAy8DQgErARAB",
+"QgFQASsBOwFTATMBrACYAGkCrADWAMsAQQEJBEABeQWtA7IDVQCgAIoA0APGAbcD6wI8ABIDPQFCARABUwFgATMBCgEhAGMDowDg",
+"ANoA9wBmArQAiAJ/AikChAGsAM0AYwJZATkBOQFZAUABoAB/AC8BxgGgArcDPQFJAUIBOgEYAVABMgFSAUoBSgFTATsB1ARzALQB",
+"VgFBAUABFgRjAUgBSAFaAUUBRQFaAT0BbwE6AVABOgFRAT4BUQEyAT4BUgFXAUoBVgFAAVkBYwFdAUgBWgFJAT0BWwFQAUIBOgFq",
+"AVEBSgFXAVMBVAE0AWABhwCKA/4D7wCcAOsBwgDmAOYBKAD3A+sDQQFjARYESQF+AUIBfgFbAUIBWwFvAVABUQFzATIBMgFzAVIB",
+"kQYoAdUFHgGsAIQB5gBcAeYBXAG3AOYBgAFMAT4DSAFdAVoBbwFqAToBcwFXAVIBUwFfAWABOQBYAU4AVgFjAUEBggFaAV0BggFe",
+"AVoBWgFeAUkBWwFuAW8BVwFrAVMBQwF8AUQBmAATAfEAWQEVBFYBXgF2AUkBUwFrAV8B6gBUAWABYQFpAWIBKAAiAPcDdQFjAVYB",
+"dQFdAWMBdgF+AUkBbgFbAX4BcwFrAVcBXwF7AWABewF0AWABdAHqAGABnAC+AOsBPwHxALQCYgFpAR8AbgF5AW8BawF7AV8BhQBO",
+"AgQCxQA4AA8BFQRyAVYBcgF1AVYBdgFeAYIBeQFuAX4BbwGLAWoBkAFRAWoBkAFzAVEBegFrAXMBagBtAGYCtQChAsEAuQOYA3cC",
+"eAFdAXUBeAGCAV0BegF7AWsB4AB3AdoAFwGYAKwAaQFrAn0BQwU3AxsD+AJZA4ABiAF2AYIBigGLAW8BfwFzAZABfwF6AXMB2gB3",
+"AQUBxQAPASQAngHGAdADgQF4AXUBGwR+AXYBgwGKAW8BeQGDAW8BiwGQAWoBFwGsACcBHgBtAeEAwgHnADkDgQF1AXIBjgF2AYgB",
+"GwR5AX4BjAF6AX8BXAHwAbcAJwGsAB4BZQENAe8BfASGAYMFSwAeAOEAzgBMADYAnAGCAXgBnAGIAYIBjAF/AZABiwJyAG4DewDZ",
+"BPoB7gA3AQkBfQGNAh0AagIvA04BqwEIBJsBKgGeAdADFwNMAYABgQBkAIwAnAGUAYgBiAGUAY4BjABrAGgBiwGKAZABpwF7AXoB",
+"gQGcAXgBlgFeADoAowGfAf0DpgGnAXoBpwF9AHsBAgH8Ae4ANwGcAAkB1QAfAesBwQGbAQAEnAEsBJQBNwCMAGgBTACeATYAigGg",
+"AZABkAGgAYwBpgF6AYwB6gQcAxUDqwGbAcEBqwEpAQgEaQVWBeMBoQHAARwB4wVVAfUAogCMALwBkgIsAFEAsQF9AKcBtgH7AH0A",
+"rQGiALcBPgU5AEQF/QL+AroBuQJ7A7cCIQSMAaABuAGnAaYBuAGxAacBsQG2AX0AtgHEAPsASgDiAdMAcARPAJAAHQDDAKgB8gDs",
+"A+wBOQD1AhwAngEqATYA7gBcAeYA4ACjAHwAJwHXABcB7wENAeoBwQG+AasBvgEpAasB/AOLBI0DgACKAKMBQgDUA7sBnwG3AfoD",
+"bwCMASEEbwCmAYwBSAP5AD8DUQKYAlQC2gAmApsAbQDCALQA4wEMAVcDoQCfAaMByQboAKwBaAFrAO4B7gPzA5oBvAGMADcAlwNL",
+"A64BvgDyANUAEwGTAZoBgwDuAegBwQGXAr4BigChAKMBgACjASIAtwGiALwBzAG4AaYBuAG2AbEB2AFKAL0B6wG+ANUA7gD8AQMC",
+"LgDOADYAzAOwA8ID2QSUBQQFbwDMAaYB1gGwASYD+ACkAL4CAQTTAcUBKQLTBIgCBwFyAHEDCwElAYAD1QG2AbgBxwHEALYBHwHy",
+"AOwB7wAJAZwA1QDyAB8BlAbqAj8AlwLaAb4BnwGhAK0BjABkAGsAHwTLAdMB1QHHAbYBAwEeAhUBvgHaAdIBvgHSAb8BtwG8AfsD",
+"ZgJtALQAvgBnAbUAnADxAb4A1gLaAZcC/wPKAcsBzQG4AcwBDQHSAOoB9gC0AMIATgKFAL0AowDaAJsA0wHUAcUBJwQFBG8AbwAF",
+"BMwBBQTQAcwBzQHVAbgBlgCVAEMBPAO9AcgBdwH2AQUB2gHbAdIBPQKqAc4B3gH/A90B3gHKAf8DygHfAdMBywHKAdMB1AGJAcUB",
+"0AHNAcwB5AFtAccB0AS2AGQFrABpAtYAIwK2AhUBHgIjAhUBuAACAe4ABQH2AdEB0wHfAdQB5AHHAdUBZAW2AGAD2wHcAdIBUAC/",
+"AdwB0gHcAb8BnwGtAbcB3wHnAdQB5wEfAdQB7AGJAdQBBAHVAc0B4QFtAeQBEwLZAaMDtAJoAT8B1gLvAdoB1AEfAewB4AHQAQUE",
+"BAHNAdAB7gHhAeQBSgDYAeIBrgDwANQA3wBqAGYC5gHdAeUB3gHwAcoB6wHnAd8BewCSAbEA6AHVAQQB6AHkAdUBCQHvAFwB+ADX",
+"AB0B2gHqAdsB3QHmAd4BygHwAd8B7wDrAd8BMAZ7BDYF6AHuAeQBkQF7APoB7wHqAdoB6gGtANsBUADcAQgB6wEfAecB4AEFBOwD",
+"4AHNANABrQDcAdsB5QHCAOYB5gG3AN4B3gG3APAB8AHvAN8BUAOOBDwADAEGAVcDzQAEAdABBAHLAOgBywCDAOgB9gAIAdwBwgDl",
+"AQgB6gM2AYAGNwEDAvEBAwJnAfEBNQJnAQMC4gTUBC0B4ALIAZcAjgKuADcCQQIWAogCBwL5AYUC1QI1AvwBlgC7BpQASAL2AfkB",
+"SAIOAvYB9gEOAlQAXwK/AKoCMALzAZQCXwIFAr8ADgTHAnwAtwOgAssDzAL7AWQBZAMBAq4EZwIaA2ACqgK/AK4AIQWgA7sEaQLx",
+"ANYA/wFHAFsAmAEgAxgDwAAeAQ0CUADlAb8BWwBhAIIAiwZEAXgDzwD0AhQCRgJJBGQENwHxAZwA/gGCAJIACwL/Af4BYALEAmgC",
+"IgKyAooC/wEPAmYBGAKSAAYC0QGiASYCogHFAt8CCAICAvQBSAL5AQcCGAIGAv0BkgAYAv4BGgIPAv8BbAMHAZ0ChgIMAl0C/gEY",
+"AgsCDwKvAGYB1AJsA50C0QLUAqICDAKrAkIDLgL9AQoCLgIYAv0BCwIaAv8BYwLzAD4CEALCAiwCnAIdAvIBCwIZAhoCDwIcAq8A",
+"FAL0AhUC9QM8AOsCJwK6ArsCXAAIAvQBFwIYAi4CGAI5AgsCGgIcAg8CGwIkAq8ANwLUAJEAkQGAAyUBFgKjAn8C5gVTAuMFLQIh",
+"AhICOQIYAhcCGQIcAhoCHAIbAq8AOQIZAgsCbwTOAi8ASwKpAnICRAIXAi4CYwDrAhYBvQI1AtUCmQKEAAICmQICAj8ChAAlAo0C",
+"sACLAr0AQQAvAAoBVQI5AhcCOQJFAhkCGQJFAhwCMwIbAhwCGwI0AiQC5QXRBJoFhACNAuQCJgLGApsAygLRAoQCmgHzA7wA3AIW",
+"AkoCMAIyAtkCKwItAt4ARAIuAiECVQIXAkQCRQIzAhwCBQA1A4wGQALXAIgAiQLJAeUCNAIbAjMCfADHAuAAJgKcAsYCJgIdApwC",
+"NQK9AqECMAJlAvMB6QAUAnECIQIrAkQCWQJFAjkCUgKIAyQCtwWRBbIBuQCVAK4F0QKiAoQCuQB8AZUAQQKoAUoCzgFKAi8CVQJZ",
+"AjkCUgIkAjQCNgJbAj4CpQAfAiACyQFZAHkASgKoAcMA1QJLAl4CNgRGAmQETAKdA2IDzgEvAlECvQBuA04CKwLlAEQCWgIzAkUC",
+"iANSArwDsgGRBZ4FAARwADUDPAJLAnICWAJVAkQCVwJPApACWAJEAuUAWQJuAkUCRQJuAloCWgI0AjMCWgJSAjQCWwJjAj4C8gER",
+"AiICuQJ5BEYAUAJ0AnICYgJVAlgCVQJiAlkC3gAtAqsAXAL9Ah8DPQLOAVEChQDIALAA2QJfAnMC8wO0ArwABgKSAIIASQKvAmEC",
+"qgJzAl8CsAZXApACMgJQAl8CgwKQAo4CAQFYAuUAWQJ5Am4CbwJSAloCrgDUADcC1QJeAr0CYQK9Al4CYgJ5AlkCeQKCAm4CfAHY",
+"AEQBjgCPAOEE9QHcAkoCFgJBAkoCiALTBEECYgKBAnkCNgHqAycHagJOAVwCrgaRAA0BwwLyAZMC9QFKAs4BcQL1Ac4B1gKXArMC",
+"LAFYAgEBgQJiAlgCbgJ1AloCWgJ1Am8CNwC0ArwBBgLsAv0BoQPrBYMFbAJCAgsBRwD/AWYBwwKcAvIBigKvAkkCWAIsAYECgQKR",
+"AnkCiwZ4A4UGbgJ8AnUC+QH2AXcBHQIRAvIBTAGkAR0EfQInAn4CFgJ/AogCRQBvAmkDLAEAAoECeQKRAoICMgKUAkMCrwJ9An4C",
+"xQKGAl0CBwPiAnUDLwIlAoQAhgKrAgwCgQIAApECCgGBA7UDsAaDAnkGuADXAgIBogLUAp0CuwLKAocCdAKTAjwCkQKWAoICOwJx",
+"A4sCBQJfAvgBVgLCAhACVgK2AiMCgAIoAjACjwK1AroCugK1AtECWwD+Af8BkAAtAXAERAHYAHgDZgP8ApEGPwICAggCFAEgAh8C",
+"kgKvACwAhQL5AccCkwIiAjwCvAIMAo8CXQK8AhECCgFjA4EDnwb2BfwCQwKTAnQCjgJPAqoCSgIlAi8CugLRAsoCgAORAfoBgALe",
+"AlcCmAKZAj8CbQJ1AnwCsAaQAoMCIwKEAlYCxgKcAsMCgAIwAt4CjwK6AicCtgIQAhUBAAKWApEC+AFQAnICsAJIAgcCmADxAGkC",
+"SwLVAqkCVgKdAsICDgKeAlQAVgIQArYCxgLDAvMBQwJQAjIClAKTAkMCQwFEAW4ERgF/A9kBwwAdAI0CVACeApMDMAKUAjIC+AFy",
+"AqkCxwL5AeAAiwJxA3IA2ABsAnkDUgWmAsUA7QFjADAAewazAqgCEQKyAiICrgFLA8UCjwIMArUCrgC/AGkAogKdAlYCYgDIAlIA",
+"PAIiAkkCSAA9AEcAkAOPA34DagDfALgAmAKEAJkCSwOGAsUCewK7AogAuwK6AsoCUQKEAJgCsAIOAkgCuQCxAGwCFQKjAhYCrwJ+",
+"AnsCdAZZAMkBgAP6AZADhADkAgICsQKtAhoBswLBAagCMAC0Ae0BiAC7AocC4wKAAioCJQJKAo0CFAIVAnEC+gW3AokCjQJ9AWsC",
+"4AKXABMCvAC0AvEAsQCSAUICIQCxAmMDsQIhAK0CUQIvAoQAtQNBAAoBxwIOBJUCqwPgAewDYQJxAb0CaAIoAmcCawJpAeQClwDP",
+"AQQCAQIJAnUAswKXAsEBugD7AMQATQEuAUcBZQIwAigCaAJlAigCsgInAn0ClALDApMCwALQALMEogHfAiYCowDEAnwADAJCA7UC",
+"KgKAAlcC9QBVAaUANQKhAmcBmwDGAsQCaQC/AAUC6wXGAIMFrQYqAlcCPAAhARIDRgMPBXcFFQIWAnECxgLzAcQCLAJ4ApoB2QBs",
+"AtgATwJzAqoC+AH3Ad8AgwKOAjcCsgJ9AooCIQItAisCrgCOAqoCzwKzAnsG1wKpAvwBhQLHApUCGgNnAuMCNQIDAvwBGgGtAi4B",
+"fgSNAX0EfgK7AnsCIAKtAiEAzwLWArMCzgZmBMUGvAbDBZQALAKaAZMBuQDZAHwB9wH4AakCFQEsApMBIACaBJ4AsAatBlcCXQIR",
+"Ah0CewKIAHEBrwJ7AnEBEQK8ArICvAInArICWQAwAT0CcQIWAtwC2gIuAa0C9wGpAtcCvgKhAr0C2gJHAS4BRwFhAU0BVAKYAj8C",
+"lALzAcMCSQIiAooCMALZAt4CvAKPAicCsAA7AosCBQL4Ad8A2gKtAiACfQaSBtYCkgbvAdYC4gQtAZUDXQIMArwCYQKvAnEBBAKF",
+"AX8DEQauAgMEoQK+AqQAkAJPAo4CCAJUAj8CkgF7AJEBPAPIAdgCbQalAnUGEAIsAhUBfgInArsCvgDxAWcBFAHaAiACXQT1BaUD",
+"AwSuAhoFmwDEAqMAxQJdAh0ChwKEAiMCigJ9Aq8CVwLeAk8CQgIlAQsBkgZlAe8B/gFbAIIA3gLZAnMCQAIeAtcAxQIdAt8C3wId",
+"AiYCFAH0AdoC9AFHAdoCjQJrAuQCngFTA8YB3gJzAk8C2QIyAl8CZwIoAoACDQK1AMAANAEAAiwB3wD3AdcCCgGlACEAXAD0ARQB",
+"QQEWBAkESQJhAl4CsAQXBlYAdAI8AnICLQG0ASMDygKEAocCxALzAWUC0QK1AtQCAgJhAUcBYQHkAmkBWAGeAE4AxAJlAmgCZwKA",
+"AuMC9AECAkcBAgLkAmEBqQWxALkAzgHpAHECUwOVAYsEYAJoAmcChwIeAkACcQLcAvUBSQRGAh8F0wSoAUECQwJ0AlACXwJQAvgB",
+"GACwAdYBaQBmAvcAaADmAtcBHgIDAdcAbQHEAMcBjAUvAEEA3wDXArgAIwIeAocCPAJJAl4CSwI8Al4CBgEMA1oFhwJAAogAhAKi",
+"AlYCDwE1AEsA1wL8AQIB1wHmAo4A+QF3AeAAZQGuBg0B1QL8AakCkwLyASIC5wKaBCAAqwR6AucAmAQYANYB5wJWBJoEhwApA1kD",
+"PwDqApcBegKYBNYBnwBYBBsAmASVBhgAjwHCAQsDmgRYA2sD7wLoAjYAtAEwAAQDegJUBLoEAQMFBQYF7wIqAfMC6gKUBvIC8gKc",
+"A1cA0gJZBvQCVwBHA5kA6QEbAzQD9gIoA+4FRwNIA5kAPwNXBL8DVwTtAr8DKgPlBFMF3wRyBckCbAUxBbEE2gR4APkCWQMXA4AB",
+"9gLzBSgDKAH8AuAFRgB0BnsDzwDpAGYGRAU5ABwAWgOkAUwBxANjBf4EpAGqBDADEAM0BKIENAQVAKIErgb/AgEAUQM2AwoDJgOJ",
+"ABMDEgMWA+gCFgM2AOgCAwM/AJcBEQNUAzIDBgMfBxABfwOXAAQChwD+AykDYwA6AzAAMAA6A/MCKAPBApgBQQO5AcwCxQbnAiAA",
+"aQVEA1QDBAM7A+EC7QMxAA0DGQOhBi0D7gW5AQEGcwRsBFsDDgMhAwID5gX6BaQCAgMuA0MD5wATAzkDzwDSAvQCGgADAx4DDgNf",
+"A2EDQAM2ABYDYQNKA/sBHwP9Al4AlwTtBEkFIAOYASUDBgHaA8gAGAMgAy4DIQMYAwIDwAKzBHwEZAHqBTYDpQAgAiEAMQIIA3EA",
+"EwTiAgcDLwM/AzQDBQMYAyEDBAMwAJIDBAPhAiMDtAEEAyMDKAMxA8ECWAY2A/cFTAJ4BBQDHwP6AlwCNQPwBYwGVgMjA5oCPAPi",
+"AdgBvQFKAM8BPwPpATQDPANEA+IBzAIOA/sCTgEvA/4CLwM3A/4CTgH+Av0CMwMlA0UDtAbxBYQFlAacA/ICIAMlAzMDrQY9AyoC",
+"JgNFBYkAYwD1A+sCVQFTAhQBMQMqAzIDmASbBpUG+wIOA2EDPgNOAxwEYQPbBUoD1gNOAx0ETwNAAxYDmgRrA54AMQMyA8ECFgVw",
+"BS0AYAChARwB3wBmAgUCZAH7AeoFjgRQA5sERQWwARoAzQJcABQBAgNDA18DCgL9AdEGTwNJA0ADQANJAy4APQPjAioCIgM4AycA",
+"jQETBAcDHwZRAwoDaQXjAVcDRQUaAEIFuQEhAw4DkgGRASUBEwSbAuIC9wIeA+8DMwNFA9gC2AJFAzwDRQNUAzwDAQa5AUEDlADD",
+"BZMAJQPBAkUDzAK5AQ4D4wFbBQwDLgMzA0wDTQPxAjgFfQbPAgQAXgNPAxYD4QI7A5oCyQAuAEkDKgMRAzIDmAHBAiUDGAYABlED",
+"MQZVA/oGBwCEBicDBwAnAwgANgPqBfcFIAMzAy4DTwNeA0kD3wNZA/gCwQIyA0UDKAOYAQUDkgElAUICFwNaA0wByAXMBNgELgNM",
+"A0MDEQNpBVQDbAR4AFsDzwa+BqwCqAYPA/8EVwaeBsMGvwPpAT8D7gUoAwUDXgNoA0kDuQEFAyEDSwEAAjQBfAHZANgASQNoA8kA",
+"MgNUA0UDwAHIBdgEWANUBKsE9wXqBfYFMwO2ANAEZwPUArUCVANEAzwDAgMYAy4DIwPhApoC7wI6AxYBiga/BqMGUQNkATYDZwO1",
+"AkID+wFKA+oFfgVJBGUDMAVFBUIFNwMvAxsD6ALvAhYBVgRYA5oECALNAjwBZwNCA6sCdANsA9QCpQAKAS8AzAL7AvsB2AB5A3gD",
+"VQMxBiIGAAbMAmQBdgNpA28CDgMCA18DsAEYABoAqwJyA2cDdAPUAmcDcgBsA3QDBAJOAoUBCwDCBFwGXgNxAGgDdgNvAnUCPgMc",
+"BGAE+gKZAFwCBQOYARgD+wJhA/sBmQBIA1wCcgN0A2cDEwKXAEYBdgN6A2kDhQAGAcgAMwPQBEwDbQJ8AnoAhQJ8AwcCagQ0BBAD",
+"cgAHAWwDhgYKAH8GjwOeAn4DxAF1A2gDaAN1A8kAdwNyA6sCbgN0A3IDTgJuA3IDegNjA7ECgQN1Am0CgQN2A3UCMwPYArYABwJ9",
+"A7ACfgOeAg4CggN+Aw4CAAZkAVEDKgNTBREDbgNyAHQDbwN4A3wDfAN5A30DfQOCA7ACfwOrAksDfwN3A6sCeQNsAgsBTgJyA4UB",
+"ogHRAVQAtQOBA20CgQN6A3YDeQMLAX0DggMLAYADEwJGAdkBvQCLAm4DSwOrAoYCgQNjA3oDeAN5A3wDfQMLAYIDgAN+A4ID2QF/",
+"A0sDfwOFAXcDzgPCAp0CAQJbBAkCRgGXAH8DKQMXA1kD0wAGAYUAmAObA7MDmwNaALMDWgAZALMDGQDMA6cDQACvAYMDNACDA4UD",
+"hwOJAzsAtQHHA0kARwPaBPkCiAPPAywAlQMtAZAAkwOeAo8DiQPJAHUDlAY/AJUGCQSqBCABtgORA/MCkAOWA48DtgOSA5ED+gGW",
+"A5ADmgOXA5MDjwOaA5MD7APDAewB7wQpAn8CmgOPA5YDdgKYA7MDlAP6AZ4DlAOWA/oBCQJbBEoElAOaA5YDlwOiAZMDUwAmAEsA",
+"GACVBgMDbgDOBL0EyAIIAC0HmgOiA5cDlwOuAaIBcwV6BaMEogOaA5QDUgJvAkUAIwCvAcgDIwDIA8kDYgOcA5QGWQbvBKMCdwJ2",
+"AjQAogOjA5cDrgHFAqIBLgFNATEApgXSA3IEHwPvAx4DowNLA5cDswMZAEAAdQPiApsC7gTDA8QDgwPKA4UDeQWyA6oDXQSlA0ME",
+"lQY/AAMDiQO0A8kA0wOpA9QDtwO5A7YDqQMOAbsBggSHAzsAqgS6AysEjQOVAYsDUgN/BDsA6QYrA5gFTADOAPoAqgOyA8YDxQOf",
+"A64DqgPGA70DuwPPA4gDnwPFA6YDNAAzAHcCOwCJA5sCrwGnA8gDEgMhATEC/AB6AJ8C4QHuAWsAugMZBysEGwMZAFoAvgPFA7ED",
+"GwPMAxkAhgPXA7sDzAPpAbAD6AQdAKgBnwJLAbEDsgO+A8MDvAO7A4gDhgO7A7wDnwIAAksBsQNLAcEDlgKfAnoAnwKWAgACpgNB",
+"AJ8DdgKzAzQAmgJ3Ao4DUgM7AJsCwQNLAeoAAASbARIEegNFAGkD/ACfArEDzwMiAawDGwG6AMQAHgAbAW0BtgPzAioBsgPFA74D",
+"2QMiAc8DyQMiAdkDlQFTA84ApwOvAUAArQOPBYwFxAPDA6cArgP8ALEDTgD1AjkAMQDtA0IAqQPTAw4BdwKaAjsD1AOpA7sBQgCx",
+"AhoBpQGGA7wDswNAADQAIwDTA4MDtwPLA7kD+gJXAJkAGwAfAH0BnANHA1cAsgPDA8YDSwE0AVQBvQPGA+4E2QFLA6MDuQPLA5gD",
+"DgHJA4YDpwPCA8gDMwDtAw0DyQPXA4YDtQFJAKwDRQClAbwD+QL5AEgDBwHOA50CwgOwA8cDwgO1ASIB2QPPA7sDiwOVAbQD0AK9",
+"A+4EGQCnA0AAsADIADsCbACxAzIA+gBTA54ByADaAzsCcQPOAwcBOwMEA7kDygODA9QDHQCfABsA6gBLAVQBtAOVAc4A1AODA9MD",
+"2gPYAzsCOwLYA3ED3gPCAs4DsgOmA8UDygPUA0IAWQTOBRIG2APVA3EDcQPbA84DsQJCALsB7QOFA0IA1wPZA7sDpQAvAM4C2wPe",
+"A84DWgXaAwYBhQPKA0IAMwCFA+0D1QPbA3ED3APCAt4DrgOxA8UDIgG1AawDQACDAzQA3AMsAsICrQOmA7IDrwEjAIMD5APdA9gD",
+"2APdA9UD1QPdA9sDIwDJAw4BWgXjA9oD2gPjA9gD3QPnA9sD2wPgA94D4APcA94DwgPHA7UBtwO2A9AD0wMjAA4BpQEOAYYD5gPj",
+"A1oF2wPnA+AD3ANsASwCyQPZA9cDsQK7AXoD4wPoA9gD2wC+A2wA5gPoA+MD5wPlA+ADkgO5AwQDTQM4BekCJgMTA+cA6APkA9gD",
+"3QPkA+cDMgCxA8EDuwGlAUUAHQOeAAsDSgS3BbIB5APxA+cD6QPcA+AD6QNsAdwDhwOLA4kDGgD3As0D5QPpA+ADeAJsAekDQgUa",
+"AM0D5gPwA+gD6APxA+QDEwKjA+AC/AC1A20CHgGEAQ0ClgTwA+YD8QPyA+cD5wPyA+UD9gPpA+UDZgJpAAUCvgOxA2wADQLsA/IA",
+"wwO+A9sA6QCqATAB6APwA/ED8gP2A+UD6QPuA3gCOAOdAScAggJ8Am4C4AGEAc0AHAD1Ah0D9gPuA+kD7gOaAXgCzwOsAywA0gSk",
+"AVoDNgBAAy4A8QP0A/IDpwDDA9sAKQDhAWsA+QPyA/QDegB8ApYCqwMNAoQBDQKrA+wDtgO5A5IDPQPHBuMC8ANwA/cD8AP3A/ED",
+"7wR/AqMCvANSAkUAGwNaAEMFmwRQA/UD9wLvA80D8QP3A/QD9AP4A/kD+QP2A/ID+wPzA+4DnwNBALUDiQI8AVMCkQMwAPMC0AO2",
+"AyoB6wP3A3AD+gPuA/YD/QP6A/YDvAG0AvMDwwEFBCcEoQRTA4sEHQAbAH0BtQANAvIA/QP2A/kD+AP9A/kD+gP7A+4D+wO8AfMD",
+"nwO1A64DwwGJAewBhwOCBIsDhwFlADkAXgD9AjoAowH4A/QDtQP8AK4DiwP8A40D/QK6AToAXgCWAYwD7wNeAIwDIgD0A/cDIgCj",
+"AfQDowH9A/gDwwEhBIkBiwO0A4kDCgQxBA8EJQSKA1MGLATAAwoE1wHhBGgAcAAABBIEdAF7AX0AVQEfAqUAjQBGBKoANgLzACUE",
+"jgEKBA8ERQE9AR8H1QUoAbwGUgObAhMEHgQpASkEUwaHADIEJQTzAIoDqAIABDUDTwRgAN0EoAVjBNMFFwQBBBQEoALGAc8EzAW5",
+"AvoF4QOgAs8EsgCaAEAEFAQRBCoEcAAmBCIE+gWJAqQCsgBABBAEFgRIAboD8wD0AP4DugOqBAkEEgSbAQgEywPhAyAEwANFBAoE",
+"2gY6BegAgQEoBJwBIQQnBG8A7AIvBKcF+gW5ArcCywMgBPYE0QMjBLsEiQLlAjwBJASsBQYEYQFiASsFtwIAA4kCjgGUAQoEVAI8",
+"AeUCLAd3AA0A6QVbBPgFcwM5BHQGDwQxBBgEzgGqAekAHwAQBWIBHwQXBCoECAQeBBUE8QU2AcgEdwBdAw0AqgTSBCABVQTrBi4E",
+"jgSIBAgDFAQLBBEEAgTAAygEGgQIBBUEGQQRBIMBcwD1A2MAFgS6AwkEKQWYA8sDYwIiBFkBGAQqBBkE/wMfBDEEBQTDAewDdgBG",
+"BI0ARgQ4BKoAEgQIBBoEAgQoBIEBDwAQADwESAQ3BD0AMwQvBOwCRQEZB0gBjQOLBJUB/gPSBCkDdgGOARsEOgRIAFEA/wMKBEUE",
+"GQcCBysEVgClBXgF4wX/BeYFNwRIBDMEOALGBVAELgSyABAECgT/AzEECAODBHEATwSPAI4AdARRAEkAOgRRAHQEJAQGBKgDEAQ+",
+"BFUEcgEpBIEBPQBIADoEPwRIBHgEEARABD4EcwYsA/ACJgQaBBUEuwCaALIAswC7ALIASwRABU0EhAYiBCcDMQQfBBgESwQ4BUAF",
+"AwWvA2MEGQSDARsEAASoAsEBPQA6BEwExwPtAlcEnwUNBFgA5gLhBY4AjgEPBBsEUwQ4BUsEQAUGBk0EjgDhBU8E3QFFBL8B3QH/",
+"A0UE1wGOAOEEEQQLBIoBMAU4AlAEPQBMBEgEmgBEBEAEcAASBBoEmgC7AKgAswHrAC0AMwRIBD8EYQAzBOwCGQQqBBEEMAMrBAQE",
+"TgPWA3YE3QRgABwBRASaADgEIQTDAScEgwF5ARsEHwQBBBcEMwQ/BEEEUgRUBFgDLAQKBJQByAUJBmQDigOHAFMGMgTfA0cEOgI2",
+"AiUEAQTFARQE6QI4BVMECwQhBKABRAROBGkEMgSHAN8DUQTpAlMEvwECBL4BigGDAREESQBRAKwDXgRUBFIEugRUBGoD8wD+A4oD",
+"nAEoBCwEAAVjAlsCwAO/AUUEGwQPBBkEEARVBC4EvwUNBJ8FRQB6A7sBYQW/Al4FRAQ4BE4ESARMBBQDSAQUA3gEWgTHA1cEvgEC",
+"BCkBRgBYBHMDxQGJASEEXgRqA1QEHgRyARUEOARGBE4EDwQYBBkErAHxAk0DFwQUBCoEFATFAQsEwAXbAugFZgRhBOcC5wJhBFYE",
+"CAQpAR4EyAVkA8AERwBmAUgAbQTHA1oEUQRfBOkCCwTFASEEAgS/AcADxgFTA6YEBgTFBYwCTQIwAwQEVgRhBFIEYgReBFIEXARq",
+"A14EGAQfBCoEqgQrBDAD6AIWAesC6QJgBE0DTQMcBKwBUQT0Bl8EKQQpAYEBSgT5BbcF2wIkBKgD6wCyASwDpQX1BV0EUgRhBGIE",
+"YgRnBF4EZwRcBF4ERgR2AMQGXwRgBOkCfgVkBEkEswF1AOsAtgWgBQ0EZgRpBGEEQAREBGkEbQRJAMcDYAQcBE0DLAOyAfACoQUX",
+"BrAEawRMAp0BHgQpBHIB6wBKBLIBHAR2BKwByQasAXYE2AWmBcsFngQ7BHYGYQRpBGIExAZcBGcEAAPJAYkC+QJaBPkAKATAAywE",
+"bwTJBXAEZgS4A2kEPwRMAmsEPwR4BEwCWwMUA3MEdARtBGwEbQR0BEkAHgc6AiUEigELBKABHwT/A8sBUAAIAeUBXwRoBGAEkQB6",
+"BjcCtwJ7AwADaQROBGIEYgROBGcEiAU1BIUFKQECBIEBHAROA3YEpQVdBHgFuAM+BGkEsgZBBGsEawRBBD8ETARzBBQDcAAaBCYE",
+"KwViARAFMQBNAXUEdgTWA8kGTwCxBUMEQARpBD4ETgRGBGcEZwRGBMQGTAQ6BHMEOgRsBHMEOgR0BGwEfgQTBI0BPACOBCEBoAZ6",
+"BKIGEQWyBCEFmQERBSEF0gSqBKQBgAVvBXIFqAHTBNsEswQ1AXwE5QHdAb8BgASEBFIDgQR9BIMEgQSFBH0EfQSABH4EhASCBH8E",
+"CAOBBIMEhQSABH0EwQRxBbgEhASHBIIEgQSNBIUEjQSABIUEhwT8A4IEiQSBBAgDiQSNBIEEjQSGBIAEgASGBIQEhgSHBIQEjgQI",
+"AzECiASJBAgDiQSMBI0EiQSIBIwEhgSKBIcEhwSKBPwD9gQpBcsDjASSBI0EjQSKBIYEigSLBPwDTAIUA50DjgSPBIgEjQSSBIoE",
+"iASPBIwEigSSBIsEmwSPBI4EjwSQBIwEjASQBJIEkASRBJIE0gT+AyABIgMnAGIDmwSQBI8EkQSVBJIEkgSVBIsElQShBIsEUAXz",
+"BFQFkQShBJUEYwL0APMAhAPKBGAF7ASABUYFagJIAz8DnQSfBJsEmwSgBJAEuAT6BAsFnwSgBJsEkASgBJEEawVzBeYEuAS0BJQE",
+"ngStBDsEowQ7BK0EvQSfBJ0EkQS3BKEEhwBZA98D9QO9BJ0EpQSfBL0EnwSlBKAEkQSgBLcEtwSmBKEEnARtBQgFpwSoBGgGaAao",
+"BEIEQgS1BHYGdga1BJ4EpARzBaMEZgTnAsUGFANbA50DKQPSBJMEqQStBJ4EpQSvBKAEZwanBGUGZwa8BKcEtQSpBJ4ErgSjBK0E",
+"rwS3BKAETAEdBE4DQgSoBLUEdQCkBKMEswGkBHUAswG2BKQErwSlBL0EpAEwAx0EvAS/BKcEdQCjBK4ELQC2BLMBeABsBG0EagNc",
+"BLoEpwS/BKgEqQTABK0EwASuBK0ErwS+BLcEdQAJAusAxAQfBTYExASEAx8FdQa/BLwEqATJBLUEtQS5BKkEuQTABKkEbQXBBJQE",
+"twS+BMYBqwAtAtMGDQc2BPsGDQfDBDYErgTABGQDmgKOA1YDzgTPBL0EvQTPBK8ErwTPBL4EwwTEBDYEvwTFBKgEqATFBMkEyQTM",
+"BLUEtQTMBLkEuQTMBMAEuAUtBccEvwTLBMUEzATIBcAEygR1BmAFdQbhBL8ExQTYBMkEyQTYBMwERwP5AkgD1gTDBA0H1gTEBMME",
+"0ARkBV8FygThBHUGxQTLBNgE6QDPABQCbgDUBM4E4ATPBM4EzwTGAb4E4QTLBL8E4AQgBM8E6QG/A7ADwAHYBBwBnQNbA9oEDQfc",
+"BNYE5ATEBNYE5ASZA8QE1ATjBM4EzgTjBOAEIAThA88EBwTwBO8ERACiBJ0AywTdBNgETwTdBI8A2wTTBGQC5ARfAJkD4QTKBNUE",
+"bgVrBeYEYASAAT4DPgNMAU4DywSPAN0EIwVZBU4FTAX1BGoFzAMbA+kBJwfIBDYB4gTnBOME4wQgBOAE6ATbBGcAkgJmAa8AVAbW",
+"BNwEVAbkBNYE4gVfAOQEaADhBNUE4QSPAMsE9ASLBTEFegImA+cAagI/Ay8DnAPaBEcD5wT2BOME4wT2BCAEYgOdA9oEZwAdAOgE",
+"qAHbBOgEhgBzBvAC4gSVA+cElAS0BOwESAUMBPwE8QSxBDEFJAMCBesE6wQOBdMCTwEyBRkFlwH6Ah8DawNYA6sEIACeAFgBxwOw",
+"A+0CdAF9ACoAlwRKBe0EKQJkAtME6wT5BA4FDgUDBdMC9QJOAJ4AlwEfAx4DhQMzADQAiwBqBW0FagX1BG0FbQX1BMEEfAQ2BvQE",
+"lAWpBaoFJAMBBQIF+QTrBAIFngCPAQsDAwOXAR4DCQJKBOsAlQMgBecEIAX2BOcEwQT1BHEFqwRUBHoCVgRSBFgDugSbBpgEGwBY",
+"BHkEEAUbAHkEkwRaAxcDwAJ8BAoFlgWcBZ0FAgUcBfkEFAWvAwMFcQVLBfoE0AL+BAEDBwUjBHcFHgVsBfgEIAUpBfYEUwOhBKYE",
+"EAV5BBgFGgAYAAMDMwCOA3cCMQUKBfQECgV8BPQEEgUNBd0CAQUNBQIFAgUNBRwFHAUTBfkEFAUDBQ4FPAWvAxQFPAUVBa8DlwHy",
+"AvoCBwV3BQ8FIgCLAIAACAWUBOwEeABtBFoEGgVZBOcFuAXHBAwFEwUOBfkEEwUUBQ4FBgUPBUYDBQXfBAYF3wTJAgYFsQTxBG4F",
+"YgVYBU0FygUoBZUDlQMoBSAFUgOEBH8ETAInAJ0BLAUaBa4CFQNVBaADxwQuBQwFDAUuBRIFZQNJBB8FFgMSAzECKwUYBaQDKwUQ",
+"BRgFJQUsBa4CGgVwAVkELQU+BccELgVEBRIFDQUvBRwFHAUmBRMFwAIKBeoEKAUpBSAF+QJ4AFoElAYiA2IDigYGAL8GJAUrBaQD",
+"NwU5BRkFRAUvBQ0FEgVEBQ0FNQUUBRMFNQU/BRQFMAUVBTwFMAUiBRUFRgN3BScFmQPVBIQDmQFvBYAFYAV1BqUCAQUkA7IFMwUs",
+"BSUFLAVwARoFcAE6BRsFLwUdAxwFHQNBBRwFHAVBBSYFJgU1BRMFPQV7BCQGmwMpBSgFmwOYAykFJwBMAmIDdQQrBSQFMgU3BRkF",
+"OQU3BTgFOwU0BS0FxwQ+BS4FPgVEBS4FRAUdAy8FQQU1BSYFPwU8BRQFiwXxBDEFQwUoBTAG/wV1BCQFNgQfBUYCQAU3BTIF8QIz",
+"BTkFcAEsBTMF8QJwATMFNAXNBS0FLQXNBT4FEwM/BTUFiQAwBTwFzQM9BccFlgF7BD0FkwTSBFoDdQT/BSoFMQB1BCoFQAU4BTcF",
+"zQOMAz0F/gJDBTAGQwWbAygFDQMxACoFcAHoADoFEwM8BT8FEwOJADwFOAJCBc0DOgB7BJYBugE2BXsEOgC6AXsEugH+AjYFWgCb",
+"A0MFrAFwAfECCwM1BUEFOQMTAzUFiQBFBTAFMAVCBTgCjAOWAT0FnANiA9oEOAXxAjkFrAHoAHABWwQJA0oERAUcAB0DHQMLA0EF",
+"CwM5AzUF7wOMA80DRwJHBXADVQXeBNEDegaRAK4GHgUcA2wFzgL1AKUAFgX4BOYElgRHBUcClgTLAkcFTgXsBLQEXgVdBfwEYQVe",
+"BfwEpgJSBWYFYQX8BP4AiwAiACgA8AOWBEcCdAUGBScFAAN7A8kBJAWkA/8FCQVbBVAFtgDgAmADSwVUBfoEXANXBUoFUgXGBGYF",
+"YAVlAx8FNgaDBcYA0ARfBW0DcgUPBQYFcANMBWoFcANHBUwFuwQjBAcFxQCmAn0FcANqBesDWAXlBE0FTQXlBAwEywIJBVQFSgVX",
+"Bb8CZwVtA18F8gQIBewEXQVeBb8CXAUJBZYEFwVWBWIFRwXLAksFgQaCBnACHQVNBQwEhAPVBMoElgQJBcsCOQUzBSUFUAUXBU8F",
+"8wRKBZcE2QQEBYYFYQX+AKEDaQVXA0QDdAUnBZwFUQVWBRcFZQVYBWIFIQW7BG8FWAVpBVMFLQNSAF0DIgQABScDfQMHAnwDTwUX",
+"BVwDZgVGBd8EWwUXBVAF8wSXBPcEAQMGBXQFyAItB1IAVgVpBWUFVQUcAx4F6wNqBSgADANbBVoFMQJeAxYDBAVkBWADqQWUBbEA",
+"YwIABSIEBAVfBWQFngP6AdkEGQU5BSUFNQGzBNAAbAWxBG4FHQUMBEgFYQWhA4MFdwUjBOkEWARGAHkEIQGOBDECCAVtBZQEUgUl",
+"AJwEyQJyBQYFSwVxBfUEeQWPBa0D+gT3BGgFXANiBVcFywJUBUsFpQJ+BWUDEQVOBbIEbAXqBDEFnAQIBfIE8ANHAnAD9AWRBbcF",
+"bgV7BWsF/gRjBd8E/gTfBAUFxAP+BO4ETgVZBbIEswajBr4GngPZBIYFPQUkBscFngOiA5QDdQUzAA0DmQFOBREF1AS0AS0BYAWl",
+"AmUDRwVLBUwF9gL+BfMFYgVNBVcF0QO7BFUFbwRwBFYDcgVvBQ8F8gTsBMYEVQUWBd4E0ARtA0wD4AKiA2ADgAVOBZkB5AUxA/MF",
+"ZQVpBVgFzgJWA44DVgPOAm8EZgXGBEYFbwW7BAcFbwUHBQ8F6QRzBoYAhgUEBWADCwVZBSMFsgSgAyEFVgB4BYUFhQWwBFYA7wRZ",
+"BgcEhQV4BXwF6gOABioHogOeA4YFdwXpBIYACAI8AVQCcQX6BLgEeQZ3BrAGfwV8BXgFfAWCBYUFcQbNBH4FUgXyBMYEaAX3BJcE",
+"hANgBR8F+gRoBQsFCwVoBZcFmQV0BZwF8wRPBUoFNQFJBb8CRgMnBQYFfwWCBXwFuQHuBQUD2QR7AJQFVgbxBcgEwQS4BJQEagQZ",
+"AzQEqQGBBckFyQWBBf0FFwViBVwDRgWABXIF3gRzBtEDCQVQBVQFvwaeBlcGiQV/Bf0FiQWCBX8FfgVyBnEGJwWGAJ0FhgVgA6ID",
+"fgXNBGQESgVPBVwDmQUBA3QFiQX9BYEFiAWFBYIFhwWIBYIFXwDVBJkDcAXmBHMFUAVPBfME6gQKBTEFnASAAG0FjAWBBakBiQWK",
+"BYIFigWHBYIFjgU1BIgF3wRGBXIFJQArAJwEtAQjBU4FlAVnBV8FTAVLBfUEgQWKBYkFFgUtAN4EjQWIBYcFjQWOBYgFjgXWBTUE",
+"vQPQAqoDjwWBBYwFjwWKBYEF8AKyAZ4F7AROBYAFUwVpBREDjwWSBYoFkgWQBYoFzQRxBmQExgTsBEYF5AXzBXEE/gQFBQEDygWV",
+"A5AAigWQBYcFkQWOBY0FkQX0BY4F+ARsBW4FbwWZASEFYgVWBWUFWwXjAVEF0ALuBP4EHQBnAJ8A9wRUBfMEkAWTBYcFAQbyBe4F",
+"hgDwAp4FjAWmA60DlAVfBQQF/QTIBCcHUgWcBPIEeQWSBY8FKQZZBQsFDAHjAQYBZwWqBbAFaAWXBJcFlgWHBZMFlgWNBYcFlgWR",
+"BY0FYwVmBd8E5AQRBpUFtgRwBXMFmQWWBZMFNQHQAEkF+ARuBeYEUQXjAVYF8wUxAygDFgXmBHAFWwVRBRcFkgWbBZAFmwWZBZAF",
+"mQWTBZAF0AIBA5kFHAPqBGwFNgaLBfQECQVcBVsFGQUlBeUF5gNcBZYEKABqBYsA7QRKBb8CVAX3BPoEhgCeBZ0FnAUnBZ0FJQWu",
+"AuUFzAWkAxgFmgWYBeUFjAVBAKYDowOiA+ACVwVNBR0FXAVaBVsFtAS4BCMFkgWqA5sFWAVTBeUEtwTGAaYEFgUeBfgENQFhBYYB",
+"hgFhBYMFWgVcBeYDgwU2BnwE0AKZBZsFqgVnBZQFYwWmAmYFfQWmAmMFuAQLBSMFdwWGACcFVwUdBV0FXQVIBfwEVALlAlECKQLw",
+"BGQCmQWcBZYFnQWeBZYFxAN9BWMFXQUdBUgF8QR7BW4F0QRSBpoFVQUeBRYFFQMcA1UF0AKbBaoDgACLAG0FugWlA/UFpwRoBmUG",
+"IgWiBa8DdQRhASsF0QVyBMIFtgXFBaAFwgVyBNAFogUiBaMFpgUGBAoGzAV5BLkCDQajBaUFvgUkBrwFdQXXBOMFcQYhByAH6wSg",
+"BcUFqwWqBakF0gOmBYwCrgWwBasFqwWwBaoFVQHjBVMCpQMLBk8AJAOsBSQErgWvBbAFdgW0Ba4FrwVtA7AF/QQnByEHJAMkBLIF",
+"OwWzBTsGIgVQBKMFpQOoBQsGkwC0BXYFtAW1Ba4FrgW1Ba8FDAVlBLgFoQH7BcgFswU7BS0FKwPcBk8B6AWoA9IFCQP5BUoEkwDD",
+"BbQFuAX9ALMFRANXA+IBzwXOBRsFUATdBaMFnwWwBPwFwwW9BbQFtAW9BbUFLQW4BbMF/QQhB3EG/AWwBDUETANtA68FJAalA7oF",
+"xwU4As0D5QVPARkFOwU7Bt8GvQXEBbUFtQXEBa8FUAS+BbwFuAXABf0AXQRDBH8F3AYGBk8BtgRzBaQETwEGBjIFQwNMA68FvwU+",
+"BrYF0wWiBaEFQwOvBcQFoQWiBaMF0QXCBcEF4wTUBOIEBgSsBcUFPgafBfwF0gM+BtQFkgV5BaoDqAUwBsoFvAbZBcMFwwXZBb0F",
+"zAX/BaQDGwXOBVkEzwW4AtcFDQTTBaEFBgSmBagDrQXPBdcFuAK7BdcFcgTRBcsF2QV3BL0FvQV3BMQFjAI+BtIDUgMTBH4EygUw",
+"BigFwwZiAKEGWQQSBiUG9AX8BdYF2AW7BbgCrAXrBMUFKAHgBdkF4AV3BNkFdwTbBcQFzgKOA9oFZAMEBvgFMQPlBCoD0gW4As8F",
+"oAXTBQ0E5gWkAlMC0AXUBe0FDQPXBHUFuwXvBd8F3AUbBd8GfQSNAcQB4AXqBXcE6gVKA3cEZQTdArIF3wX7BRMG/AQMBHEEoAXT",
+"AmMEDATkBXEEMQPkBeUEZwBzA1gEsgXbAsAF6AXSBc8FzwWtBc4FcgTSA9AFDATlBOQFdgWVAJMAwgXtBekFZQSyBcAFzgWtBRIG",
+"7gX+BfYCWQEiBCYEoAOyBFkFEgYFBuEFuAVlBMAF4AX8AuoFMAGqAT0C4QXmAuIFxwUkBsYF7wXLBdEFQQPMAi0E8gX+Be4FWwTp",
+"BQkDKwNPAZgFNwb9BX8FCQPtBfkF6QXtBQkD2gWOA3UFLQQDBkEDQQMDBgEG8gUPBv4F/gUPBvMFAgZxBPMFjgMzAHUFVwVdBb8C",
+"ugX1BbwFnQCiBCgHlQXnBeIFJQbhBeIF6wSsBSQD3wXXBbsFBgHjAQwDJAa6BbwFAAYUBswCzAIUBi0ECAbzBQ8GCAYCBvMF5wUl",
+"BuIFpQMkBqgFBwYBBgMGAQYHBvIFQwSlA08A7wUEBgkGDQalBVYALQQMBgMGDAYHBgMGBwYPBvIF3AXPBRsFRAAQA6IEEAYIBg8G",
+"DgYCBggGAgYOBnEE7wXBBQQGCwaoBcoFGAYbBgAGAAYbBhQGFAYMBi0EBwYWBg8GcQQOBvwErQXXBRMGGQYHBgwGBwYZBhYGFgYe",
+"Bg8GEAYOBggGIQYVBg4GFQb8BA4G/AQVBv4A+wXfBcgF/wX6BeYFCQbfBe8FCwbKBU8AHgYQBg8GEAYhBg4G3wUJBsgFvwJhBTUB",
+"WQajAvQCDQShBVgAoQP+ABUGUQMfBhgGFAYcBgwG1AX5Be0F5ASVBeIFEQYDBJUFrQUTBgUGEgatBQUG0QSuAhEGMAVQBCIFHAYo",
+"BgwGDAYoBhkGFQYaBqED8AVwAIQGywWmBXIECgMiBh8GGwYcBhQGGQYdBhYGHQYeBhYGIQYQBh4GGgYVBiEG+gX/BcwFawV6BXMF",
+"VQZiBmsFHwYgBhgGGAYgBhsGIwYhBh4GQAUyBQYGKQaXBUkFZgbpADAB9AW3BfkFSQWXBZcENQSwBIUFxgW+BVAEIAYnBhsGGwYn",
+"BhwGJwYoBhwGGQYoBh0GHQYmBh4GGgbrBaEDEwZgAAUG+wWhAWAAEwb7BWAA3gQtAHMG0AApBkkFMgYgBh8GJgYjBh4GIwYvBiEG",
+"wgXpBfgF1wQqBf8FxgUkBr4FIgYyBh8G0AXtBcIFCAApBy0HYwSiBdMFNQYgBjIGKAY6Bh0GHQY6BiYGGgbGAOsFFwahBQ0GoQWj",
+"BQ0GbwSpAckF1wT/BeMFOwbPBdwFIgYxBjIGNQYqBiAGIAYqBicGKwYhBi8GmQQpBtAAcwDUBG4AKgY5BicGMwYoBicGKAYtBjoG",
+"IwYuBi8GNAYrBi8GKwYsBhoGIQYrBhoGGgYsBsYAAwTnBZUFNQY5BioGMwYtBigGLgYmBjoGJgYuBiMGJwY5BjMGLwYuBjQGLAY2",
+"BsYAMwY5Bi0G4QUFBmAAWQUpBpkEJQYSBuEFxwXGBTgCMQY1BjIGWQWZBMAC/gIwBjYF0QPpBCMEQwQ3Bn8FNwZDBLEFMQZEBjUG",
+"LQY4BjoGQgYuBjoGLgZIBjQGSAYrBjQGKwY9BiwGiwU2BiwGPQaLBSwGlwUpBgsFNQZEBjkGQQY8BjkGOQY8Bi0GGgXnBQME5wVZ",
+"BCUG+gaEBTEGhAVEBjEGLQY8BjgGOAZCBjoGSAY/BisGPwZLBisGKwZLBj0G6AXPBf0A7wXRBcEFCQYEBmQDOwSjBHoFXQR/BXgF",
+"DAXdAmUEHAHYBN0ERAZABjkGQAZBBjkGLgZHBkgGFQNZBcACuwXLBe8FQQZNBjwGPAZNBjgGQgZHBi4GVAYRBuQEQQZFBk0GOAZN",
+"BkIGQgZGBkcGSAZJBj8GPwZJBksGQwY9BksG8QSLBT0GQwbxBD0GcAW2BC0AoANZBRUDwgX4BcEFUAS8Bd0FhAXxBUQGTQZfBkIG",
+"RwZKBkgGSAZKBkkGxAVfA0MD1wXfBRMG2gV1Bc4C8AWEBgcARAZPBkAGRQZBBkAGQgZfBkYGRgZKBkcG3wY7BtwFDAUSBd0CTwZE",
+"BvEFSQZDBksGjAK2BT4GvAX1BaUFowXdBaUFbgS7BpYA8QVWBk8GTwZQBkAGUAZFBkAGRQZQBkwGRQZMBk0GTAZRBk0GTQZRBl8G",
+"RgZOBkoG8QRDBnsFwAGhAcgFOwb9AM8F3QW8BaUFZwWwBW0D0gXYBbgCSgZbBkkGWwZVBkkGNwbJBf0FPga/BZ8FSQXtBL8CRgZf",
+"Bk4GSQZVBnsF/AU1BNYF+AVbBAECCgaMAqYFuwSgA1UFBAbBBfgFNgTeBfsGkQWWBZ4FUQZeBl8GvwPtArADNgI6AlsCtAY2AfEF",
+"BwPEAY0BTwZkBlAGUAZkBkwGSgZgBlsGFQPAAuoEsQXJBTcG6QbcBisDzwBdBtICXQZZBtICyAT9BFYGVgZkBk8GZAZuBkwGTAZe",
+"BlEGXwZaBk4GTgZgBkoG4gVoAF8AyQWxBXAEYwSvA6IFqAOmBdgF2wVfA8QFXQYHBFkG0QTlBa4CYQZiBlUGVQZrBXsFwAXoBf0A",
+"mQTQAMAC/QRkBlYGWgZgBk4GWwZhBlUGqAPYBdIFuQCuBasF2wKoA+gFZgZjBs8AKQLvBPAEdQa8BGcGYQZbBmAGYQZrBWIGsgUk",
+"BNsCcAEbBVkE8AQHBF0GgARSA34E/QRsBmQGbgZlBkwGZQZeBkwGbwZfBl4GbwZaBl8GjgX0BdYFBgSMAgoGYwZdBs8AYwbwBF0G",
+"ZwZuBmQGZQZoBl4GaQZgBloGYAZqBmEGYQZrBmsFSgPbBXcEYQNfA9sF7AXSA9QFQwBqBBADTwThBWAAWAChBbAEbAZnBmQGaAZv",
+"Bl4GbwZpBloGYQZwBmsG1AX8BfQF0AXsBdQFDQS/BbYFZALwBGMG3gU2BGQEaQZqBmAGcAZhBmoG+AUBAmQD1AU+BvwFRwTfA/gC",
+"pwKdAIAG+AJoBPkG/QRyBmwGQAH+A/QAFwYNBlYAjAbwBQcA0AXSA+wFRwT4AvkGaASAAWAEMAE4AWYGOQRmBjgBOQRjBmYGZwBk",
+"AmMGjALFBbYFcgZtBmwGbQZnBmwGZwZlBm4GaAZCBG8GdgZpBm8GdgZqBmkGdgZwBmoGawZ6BWsFmAVPAeUFgAFoBPgCdAY4ATAB",
+"ZwDbBGQC/QRxBnIGQgR2Bm8GawZwBnoFbgREAYsGpwJEAJ0AdAY5BDgBcAQtASMDdQZnBm0G0wKgBesEIwNWA3AEaADiBeYCWASf",
+"AGcAdgY7BHAG0QNzBukEdQXjBc4COQRnAGMGcgalAm0GOwR6BXAGqgZ3BocGWAaoBq8G/wICAAEAYAIaAyYBjgaTBpYG/wKSBgIA",
+"hQacBosGKAGRBvwChwZ4BogGEQCJBo8GqgaHBokGfgaKBqMGdwZ5BngGogFUAJMD9gXqBfwCegZ5BjcCZgOfBvwCLQOhBmIAewY1",
+"AwUAPAD1A1AD9QNuAL0ElQIOBJwGfAanBhEAnQaJBhEAfwazBs8G9QNzAG4AWAHFBiAAhgZ/Bs8GhgbPBsoGjQaGBsoGfQYEAAMA",
+"PASTBo4GwAYZA2oEkwbnBqwEjQbKBqwE/wT6BlUDJgEOBGAC/wSZBvoGZgMSAKwGZgOQBp8GqQYKAIYGPATnBpMGrATKBpYG1gZm",
+"A5EG1gYSAGYD7QanBnwGbwQvAKkBlgBDAW4EqwZ3BqoGzQZYAZcGlQabBpQGlAabBiIDiAZ4BgAADgR8AGAChwaIBpoGXAbCBOcG",
+"lgb7BIMG1QXWBpEG7QYSANYG7QZ8BhIAjwaHBhAAxwaqBokGgwaOBpYGmAZ6BgEAeAaYBgAADQUBBbIFogaOBoMGoAZqBLoGogaD",
+"BqAGswZ+BqMGnAYOBCYBkgb/AmUBhQaVApwGIgOmBjgDBAQrBPgGNgNYBgoDdwAtA10DwgSGBo0GpwadBhEAegauBgEA7gLCBsEG",
+"pQbuAsEGnQbHBokGwwaeBmIAmwamBiIDDwPBBrcGkAZmA6wGqwatBncGFQL0AqMCmwa6BKYGCwCpBoYG5wbCBKwEwgSNBqwEgAa0",
+"BrkGwQa9BrcGwQYwBL0GugRcBKYGpga4BjgDkgZ9BgIAsQa3BrkGtAb6BrEGwga6BjAEJgG1BhMHnAYmAYIGewaoAjUDOAO4BrIG",
+"vgbDBrYGWQEmBBUEygbPBvsEMwRBBC8EDwO3BpkG+wSsAsAGnAaCBoEGiwacBoEGJgETB4IGtAaABjYBjgaiBqQGBgAJAL8GpAKJ",
+"AlMCfQEfAGkBuwYMB+wGvwYJAJ4GuAZBBLIG+ga0BoQFkwasBJYGtgahBj0EXATLBqYGywbGBrgGpgbLBrgGQQS4BsYG/QHsAtEG",
+"zwazBr4GtQYmARoDXATEBssGtgbDBqEGoAaDBmoEbgSBBrsGngbIAmIAZQCXBmYAhwHIBmUAlgJ8AoICxganBUEEQQSnBS8EtAFj",
+"AO0BmQb/BA8DzQW5BT4FyAaXBmUAWAHNBsUGzQbOBsUGxwY9A6oGPQOrBqoGzQU0BbkFuANmBM4G0wanBcYGbwN8A4UCwgZ6BKAG",
+"PQOtBqsGrQawBncGdgDLBsQGNAXQBrkFlwbVBs0GzQbeBs4GpwIwBEQAMAS6BkQAdgDTBssG0wbGBssGuQXQBsgGyAbMBpcGqAal",
+"Bg8DgQZwArsGugZqBEMAAQQfBNMBpAUOAKUGLgIKAhICeQZ6BpgGOwXSBjQFNAXUBtAGlwbMBtUGzQbVBt4GVQS4A84G0wZ2AI0A",
+"hwaaBlwGhwZcBhAAeQaYBngG0QbsAqcFZQH/Aq4G0gbUBjQFegSkBqIG3wYbBToF1wQNAyoF0QanBdMGCgLRBtMGPAHNAlMClADV",
+"BbwG3gZVBM4GvQYwBKcC1gLPAn0GnwaQBvYF7AbWBtUFlADsBtUFBgbXBk0EuANVBD4E0AbYBsgGyAbYBswG2QbbBswGhwE+BcgG",
+"NQNwAPAFLQISAtMGEgIKAtMG4gNvA4UCBgbcBtcGFQedBqcG0gbaBtQG1AbkBtAG2AbdBswGzAbdBtkG1QbMBtsG2wbjBtUG4wbe",
+"BtUG+wTPBqwCFQfHBp0GUwRLBE0EuwZwAgwHewVDBkkG1AbaBuQG0AbdBtgG4AZVBN4GuQXIBj4FtAFzAGMAlgbKBvsE1wbmBk0E",
+"3wbaBtIG2wbZBuMGIgb/BFUDpQZ6BO4CdwZ4BocGCwCGBsIE4QbXBtwG5gZTBE0EvgZXBsMGrwaoBv8EQwAQA0QALgISAiECVAZS",
+"BtEE6QbhBtwGZgCXBlgBOgXaBt8G2gboAOQG0AblBt0G3QbjBtkG4gbgBt4G4AbrBlUEOwXfBtIGiwaBBm4EwgagBroG7gbXBuEG",
+"5gb0BlME9AZRBFME5AblBtAG4wbiBt4G7AbtBtYGEwcVB6cGmgXpBpgF9AbmBtcG6AD1BuQGrwb/BCIGmAYBAAAA7gb0BtcG5Ab1",
+"BuUG5QboBt0G3QboBuMG8Qb2BuAG4gbxBuAG6QbuBuEG4wbxBuIG4Ab2BusG6ADJBvUG6AbwBuMGEAH/AAYDhQbiA5UCUgbpBpoF",
+"5QZNAugG6gbxBuMGpQbBBg8D9wbuBukG/Qb0Bu4GTQLvBugG8AbqBuMG9gbyBusG6wbyBi4EcAKnBu0GcAITB6cGVAbcBFIG8wbp",
+"BlIG8wb3BukG4wLHBhUH7wbwBugG/gbxBuoG8QbyBvYGvQanArkG3QINBbIFCgdSBtwECgfzBlIG/Ab3BvMG/QbuBvcGBAf0Bv0G",
+"BAdfBPQGHwcZB0UBowa/BlcG7gJ6BMIG2QW8BigBaARfBAQHPQA+AEcAawSdATgDWgRXBPkA+AbwBu8GYwTTAgMF/wb8BvMG/Ab9",
+"BvcGRwQFBzIEBAT4Bu8G+AbqBvAG8Qb+BvIGAQcFB0cEBQcIBzIEBgf+BuoGDQcKB9wECgf/BvMGAAf9BvwGAQf5BmgEAQdHBPkG",
+"MgQIB1MG5QLJAVECBgfqBvgGBgcCB/4G+gaZBrEGrAK+BrYGwAY9BBkDAwf7Bt4FDgcKBw0HGwf8Bv8GKwQGB/gG/gYCB/IGAwfe",
+"BWQECQcNB/sGDwf/BgoHDwcbB/8GGwcAB/wGBwdoBAQH4gOFApUCrAI9BMAGrAK2Bj0EowZXBr4GCQf7BgMHEAf9BgAHEAcEB/0G",
+"BwcBB2gEEQcFBwEHEQcLBwUHCwcIBwUHKwQCBwYHBgP/APIGiQaHBo8GbwOFBngDEwAPBwoHEgdTBggHbwPiA4UGAgcGA/IGuwbs",
+"BpQADAftBuwGFgcDB2QEcQYWB2QEFgcJBwMHFAcOBw0HEwAKBw4HEwAbBw8HEgcIBwsHDAdwAu0GsgZrBDgDCQcUBw0HFAcTAA4H",
+"EAcABxsHBwcRBwEHHQcSBwsHtQbjAhUHJQRTBh4HAgcZBwYDTwDKBZAAFwcJBxYHFwAbBxMATQIEBO8GGQcfBwYDmQa3BrEGIAcW",
+"B3EGIwcaBwkHGgcUBwkHGgcTABQHGgcUABMAGAcRBwcHHQcLBxEHHgdTBhIHfADEAmACfwYKALMGFwcjBwkHHAcQBxsHFwAcBxsH",
+"WwISBx0HWwIeBxIHPQShBhkDXAaaBgsA9wWoBlgGwgYwBMEG9gWkBagG9gWQBqQFqAakBaUGGAcdBxEHugZDAEQAPQEQAR8HtAax",
+"BrkGEABcBucG9wX2BagGIAciBxYHFgciBxcHGgcVABQAKwcQBxwHWwI6Ah4H4gAuBPIG9QOdBJsEuQanAoAGtQYVBxMHJAcjBxcH",
+"FgAcBxcAFgArBxwHJgdbAh0HzwJ7BgUAgwI3AnkGtQYaA+MCIQciByAHJAcXByIHJQcVABoHEAcrBw0ABADPAgUACgB+BrMGJAco",
+"ByMHKAcaByMHDAApBxgHKQcdBxgHKQcmBx0HDgB6BKUGogQlBxoHAAVbAiYHDgCkBnoEgwbABmoEIQcqByIHKgckByIHKAeiBBoH",
+"LAcNACsHWAavBiIGCgNYBiIGtwa9BrkG6gMhBycH6gMqByEHKgcoByQHogQVACUHLAcrBxYALQcpBwwAAAUmBykHgwb7BMAGEADn",
+"BjwETQLlBi4H5Qb1Bi4H9QbJBi4HyQbWAy4H1gMdBC4HHQQwAy4HMANNAi4H",
+};
+}  // namespace detail
+}  // namespace nuc
+// ---- 60_metrics.hpp (implementation) ---------------------------------------
+namespace nuc {
+
+// Grid cell of the sample index, relative to R = sqrt(r^2 + d^2): smaller cells hug the
+// query box tighter, larger ones cost fewer row ranges (R/3 measured best, bench/eval).
+const double kCoverageCellFactor = 1.0 / 3;
+
+namespace detail {
+inline bool tool_ok(const Tool& t) {
+  return t.radius > 0 && std::isfinite(t.radius) && t.depth > 0 && std::isfinite(t.depth);
+}
+inline Status tool_error(const Tool& t) {
+  if (!(t.radius > 0) || !std::isfinite(t.radius))
+    return error(Code::invalid_argument, "tool radius r must be a positive finite number (got " + std::to_string(t.radius) + ")");
+  return error(Code::invalid_argument, "tool depth d must be a positive finite number (got " + std::to_string(t.depth) + ")");
+}
+}  // namespace detail
+
+Vec3 frame_tangent(const Vec3* prev, const Vec3& cur, const Vec3* next, const Vec3& n) {
+  Vec3 chord = Vec3::Zero();
+  if (prev && next) chord = *next - *prev;
+  else if (next) chord = *next - cur;
+  else if (prev) chord = cur - *prev;
+  Vec3 t = chord - chord.dot(n) * n;
+  const double len = t.norm();
+  if (len > 1e-12 * chord.norm() && len > 0) return t / len;
+  // no usable direction: a fixed perpendicular of n (from the axis least aligned with it)
+  int k;
+  n.cwiseAbs().minCoeff(&k);
+  Vec3 e = Vec3::Zero();
+  e[k] = 1;
+  return (e - e.dot(n) * n).normalized();
+}
+
+double frame_angle(const Vec3& n0, const Vec3& x0, const Vec3& n1, const Vec3& x1) {
+  const double tr = x0.dot(x1) + n0.cross(x0).dot(n1.cross(x1)) + n0.dot(n1);
+  return std::acos(std::min(1.0, std::max(-1.0, 0.5 * (tr - 1))));
+}
+
+void compute_tangents(DensePoses& p) {
+  p.tangent.resize(p.position.size());
+  for (Index s = 0; s < p.num_segments(); ++s) {
+    const Index a = p.segment_offsets[s], b = p.segment_offsets[s + 1];
+    for (Index i = a; i < b; ++i)
+      p.tangent[i] = frame_tangent(i > a ? &p.position[i - 1] : nullptr, p.position[i],
+                                   i + 1 < b ? &p.position[i + 1] : nullptr, p.normal[i]);
+  }
+}
+
+double turning_angle(const DensePoses& p) {
+  double T = 0;
+  for (Index s = 0; s < p.num_segments(); ++s)
+    for (Index i = p.segment_offsets[s]; i + 1 < p.segment_offsets[s + 1]; ++i)
+      T += frame_angle(p.normal[i], p.tangent[i], p.normal[i + 1], p.tangent[i + 1]);
+  return T;
+}
+
+namespace detail {
+// A dense pose at fraction t of edge (a, b): the polyline point projected on the surface,
+// the normal interpolated from the path when both ends carry one.
+inline void make_pose(const Surface& s, const Waypoint& a, const Waypoint* b, double t, PoseNormals mode, Vec3& pos,
+                      Vec3& nrm) {
+  const Vec3 q = b ? Vec3((1 - t) * a.position + t * b->position) : a.position;
+  const SurfacePoint sp = s.closest_point(q);
+  pos = sp.position;
+  nrm = sp.normal;
+  if (mode == PoseNormals::path) {
+    const Vec3& na = a.normal;
+    const Vec3& nb = b ? b->normal : a.normal;
+    if (na.squaredNorm() > 0 && nb.squaredNorm() > 0) {
+      const Vec3 n = b ? Vec3((1 - t) * na + t * nb) : na;
+      const double len = n.norm();
+      if (len > 1e-9 * (na.norm() + nb.norm())) nrm = n / len;
+    }
+  }
+}
+
+inline Status check_path_shape(const Path& path) {
+  if (path.size() < 2)
+    return error(Code::invalid_argument, "path has " + std::to_string(path.size()) + " waypoint(s); at least 2 are needed");
+  if (path.segment_offsets.empty() || path.segment_offsets.front() != 0 || path.segment_offsets.back() != path.size())
+    return error(Code::invalid_argument, "path segment_offsets do not span the waypoints");
+  for (size_t s = 1; s < path.segment_offsets.size(); ++s)
+    if (path.segment_offsets[s] < path.segment_offsets[s - 1])
+      return error(Code::invalid_argument, "path segment_offsets are not increasing at segment " + std::to_string(s - 1));
+  for (Index i = 0; i < path.size(); ++i) {
+    if (!finite3(path.waypoints[i].position))
+      return error(Code::invalid_argument, "path waypoint " + std::to_string(i) + " has a non-finite coordinate");
+    if (!finite3(path.waypoints[i].normal))
+      return error(Code::invalid_argument, "path waypoint " + std::to_string(i) + " has a non-finite normal");
+  }
+  if (!(path.length() > 0)) return error(Code::invalid_argument, "path has zero length (all waypoints coincide)");
+  return Status::Ok();
+}
+
+inline Status spacing_for(const Path& path, const Tool& tool, const ResampleParams& rp, double& h) {
+  if (!detail::tool_ok(tool)) return detail::tool_error(tool);
+  if (!(rp.spacing >= 0) || !std::isfinite(rp.spacing))
+    return error(Code::invalid_argument, "resample spacing must be >= 0 and finite (0 = automatic)");
+  h = rp.spacing > 0 ? rp.spacing : std::min(tool.radius / 10, path.length() / 2000);
+  return Status::Ok();
+}
+}  // namespace detail
+
+Status resample_path(const Surface& surface, const Path& path, const Tool& tool, const ResampleParams& rp,
+                     DensePoses& out) {
+  out = DensePoses();
+  if (Status st = detail::check_path_shape(path); !st) return st;
+  double h = 0;
+  if (Status st = detail::spacing_for(path, tool, rp, h); !st) return st;
+  const double L = path.length();
+  // budget before allocating
+  double estimate = 0;
+  for (Index s = 0; s < path.num_segments(); ++s) {
+    estimate += 1;
+    for (Index j = path.segment_offsets[s]; j + 1 < path.segment_offsets[s + 1]; ++j)
+      estimate += std::ceil((path.waypoints[j + 1].position - path.waypoints[j].position).norm() / h) + 1;
+  }
+  if (estimate > double(rp.max_poses))
+    return error(Code::budget_exceeded, "resample: about " + std::to_string(size_t(estimate)) +
+                                            " poses exceed the budget of " + std::to_string(rp.max_poses));
+  out.spacing = h;
+  out.length = L;
+  out.position.reserve(size_t(estimate));
+  out.normal.reserve(size_t(estimate));
+  out.edge.reserve(size_t(estimate));
+  auto push = [&](const Waypoint& a, const Waypoint* b, double t, Index edge) {
+    Vec3 p, n;
+    detail::make_pose(surface, a, b, t, rp.normals, p, n);
+    out.position.push_back(p);
+    out.normal.push_back(n);
+    out.edge.push_back(edge);
+  };
+  for (Index s = 0; s < path.num_segments(); ++s) {
+    const Index first = path.segment_offsets[s], last = path.segment_offsets[s + 1] - 1;
+    if (last < first) continue;  // empty segment
+    if (rp.mode == Resampling::per_edge) {
+      for (Index j = first; j < last; ++j) {
+        const Waypoint& a = path.waypoints[j];
+        const Waypoint& b = path.waypoints[j + 1];
+        const Index m = Index(std::max(1.0, std::ceil((b.position - a.position).norm() / h)));
+        for (Index k = 0; k < m; ++k) push(a, &b, double(k) / m, j);
+      }
+    } else {
+      // walk the edges with the next arc-length station s_k = k h
+      double edge_start = 0;  // arc length at the start of edge j
+      Index k = 0;
+      for (Index j = first; j < last; ++j) {
+        const Waypoint& a = path.waypoints[j];
+        const Waypoint& b = path.waypoints[j + 1];
+        const double len = (b.position - a.position).norm();
+        const double edge_end = edge_start + len;
+        while (len > 0 && double(k) * h < edge_end) {
+          push(a, &b, std::min(1.0, std::max(0.0, (double(k) * h - edge_start) / len)), j);
+          ++k;
+        }
+        edge_start = edge_end;
+      }
+    }
+    push(path.waypoints[last], nullptr, 0, last);  // the segment's end point
+    out.segment_offsets.push_back(out.size());
+  }
+  compute_tangents(out);
+  return Status::Ok();
+}
+
+void PointGrid::build(const std::vector<Vec3>& pts, double cell) {
+  x_.clear(); y_.clear(); z_.clear(); order_.clear(); start_.clear();
+  dims_[0] = dims_[1] = dims_[2] = 0;
+  if (pts.empty()) return;
+  Eigen::AlignedBox3d box; box.setEmpty();
+  for (const Vec3& p : pts) box.extend(p);
+  const Vec3 ext = box.max() - box.min();
+  if (!(cell > 0) || !std::isfinite(cell)) cell = std::max(ext.maxCoeff(), 1e-300);
+  // at most ~4 cells per point (and >= 1e5 allowed): enlarge the cell if needed
+  const double cap = std::max(1e5, 4.0 * double(pts.size()));
+  for (;;) {
+    double total = 1;
+    for (int k = 0; k < 3; ++k) total *= std::floor(ext[k] / cell) + 1;
+    if (total <= cap) break;
+    cell *= 1.25;
+  }
+  origin_ = box.min();
+  inv_cell_ = 1 / cell;
+  for (int k = 0; k < 3; ++k) dims_[k] = int(std::floor(ext[k] * inv_cell_)) + 1;
+  const size_t ncell = size_t(dims_[0]) * size_t(dims_[1]) * size_t(dims_[2]);
+  std::vector<Index> cell_of(pts.size());
+  start_.assign(ncell + 1, 0);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::min(dims_[k] - 1, int((pts[i][k] - origin_[k]) * inv_cell_));
+    cell_of[i] = Index((size_t(c[2]) * size_t(dims_[1]) + size_t(c[1])) * size_t(dims_[0]) + size_t(c[0]));
+    ++start_[size_t(cell_of[i]) + 1];
+  }
+  for (size_t c = 0; c < ncell; ++c) start_[c + 1] += start_[c];
+  std::vector<Index> fill(start_.begin(), start_.end() - 1);
+  x_.resize(pts.size()); y_.resize(pts.size()); z_.resize(pts.size());
+  order_.resize(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Index k = fill[size_t(cell_of[i])]++;
+    x_[k] = pts[i].x(); y_[k] = pts[i].y(); z_[k] = pts[i].z();
+    order_[k] = Index(i);
+  }
+}
+
+Status coverage_counts(const DensePoses& poses, const Tool& tool, const std::vector<Vec3>& points,
+                       std::vector<int>& counts) {
+  counts.assign(points.size(), 0);
+  if (!detail::tool_ok(tool)) return detail::tool_error(tool);
+  if (points.empty() || poses.size() == 0) return Status::Ok();
+  const double R = std::sqrt(tool.radius * tool.radius + tool.depth * tool.depth);
+  PointGrid grid;
+  grid.build(points, kCoverageCellFactor * R);
+  const double *X = grid.x(), *Y = grid.y(), *Z = grid.z();
+  std::vector<int> n(grid.size(), 0);
+  std::vector<Index> last(grid.size(), -2);  // last pose that covered sample k
+  const double r2 = tool.radius * tool.radius, d = tool.depth;
+  const Vec3 ext(R, R, R);
+  for (Index s = 0; s < poses.num_segments(); ++s) {
+    const Index a = poses.segment_offsets[s], b = poses.segment_offsets[s + 1];
+    for (Index i = a; i < b; ++i) {
+      const Vec3& p = poses.position[i];
+      const Vec3& nn = poses.normal[i];
+      const double px = p.x(), py = p.y(), pz = p.z(), nx = nn.x(), ny = nn.y(), nz = nn.z();
+      // a run starts at pose i unless pose i-1 (same segment) covered the sample too
+      const Index prev = i == a ? Index(-3) : i - 1;
+      int* nk = n.data();
+      Index* lk = last.data();
+      grid.for_each_range(p - ext, p + ext, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {  // branch-free, so that compilers vectorise it
+          const double wx = X[k] - px, wy = Y[k] - py, wz = Z[k] - pz;
+          const double h = wx * nx + wy * ny + wz * nz;
+          const bool c = (std::abs(h) <= d) & (wx * wx + wy * wy + wz * wz - h * h <= r2);
+          nk[k] += int(c & (lk[k] != prev));
+          lk[k] = c ? i : lk[k];
+        }
+      });
+    }
+  }
+  for (size_t k = 0; k < grid.size(); ++k) counts[size_t(grid.order()[k])] = n[k];
+  return Status::Ok();
+}
+
+int coverage_count_brute(const DensePoses& poses, const Tool& tool, const Vec3& q) {
+  int n = 0;
+  for (Index s = 0; s < poses.num_segments(); ++s) {
+    bool prev = false;
+    for (Index i = poses.segment_offsets[s]; i < poses.segment_offsets[s + 1]; ++i) {
+      const bool c = covers(tool, poses.position[i], poses.normal[i], q);
+      if (c && !prev) ++n;
+      prev = c;
+    }
+  }
+  return n;
+}
+
+Status check_eval_arguments(const Surface& surface, const Path& path, const EvalParams& p) {
+  if (!detail::tool_ok(p.tool)) return detail::tool_error(p.tool);
+  if (p.samples < 1) return error(Code::invalid_argument, "the number of samples N must be at least 1");
+  if (!(p.max_offset >= 0) || !std::isfinite(p.max_offset))
+    return error(Code::invalid_argument, "max_offset must be >= 0 and finite (0 = 5 r)");
+  if (!(p.resample.spacing >= 0) || !std::isfinite(p.resample.spacing))
+    return error(Code::invalid_argument, "resample spacing must be >= 0 and finite (0 = automatic)");
+  if (Status st = detail::check_path_shape(path); !st) return st;
+  if (!(surface.area() > 0)) return error(Code::invalid_argument, "surface '" + surface.name() + "' has no area");
+  const double limit = p.max_offset > 0 ? p.max_offset : 5 * p.tool.radius;
+  double sum = 0, worst = -1;
+  Index worst_i = 0;
+  for (Index i = 0; i < path.size(); ++i) {
+    const Vec3& w = path.waypoints[i].position;
+    const double dist = (surface.closest_point(w).position - w).norm();
+    sum += dist;
+    if (dist > worst) { worst = dist; worst_i = i; }
+  }
+  char buf[256];
+  if (worst > limit) {
+    std::snprintf(buf, sizeof buf, "path is far off the surface: waypoint %d is %.4g m from '%s' (limit %.4g m = %s)",
+                  int(worst_i), worst, surface.name().c_str(), limit, p.max_offset > 0 ? "max_offset" : "5 r");
+    return error(Code::invalid_argument, buf);
+  }
+  const double mean = sum / path.size();
+  if (mean > p.tool.radius) {
+    std::snprintf(buf, sizeof buf, "path is far off the surface: mean waypoint distance to '%s' is %.4g m, above r = %.4g m",
+                  surface.name().c_str(), mean, p.tool.radius);
+    return error(Code::invalid_argument, buf);
+  }
+  return Status::Ok();
+}
+
+void summarize_counts(const std::vector<int>& counts, EvalResult& r) {
+  size_t n0 = 0, n1 = 0, n2 = 0;
+  long long dev = 0;
+  int mx = 0;
+  for (int c : counts) {
+    if (c == 0) ++n0; else if (c == 1) ++n1; else ++n2;
+    dev += c > 0 ? c - 1 : 1;
+    mx = std::max(mx, c);
+  }
+  const double N = counts.empty() ? 1.0 : double(counts.size());
+  r.U = n0 / N; r.C = n1 / N; r.O = n2 / N;
+  r.cost = double(dev) / N;
+  r.max_count = mx;
+  r.samples = counts.size();
+}
+
+Status evaluate_coverage(const Surface& surface, const Path& path, const EvalParams& p, EvalResult& out) {
+  out = EvalResult();
+  if (Status st = check_eval_arguments(surface, path, p); !st) return st;
+  DensePoses poses;
+  if (Status st = resample_path(surface, path, p.tool, p.resample, poses); !st) return st;
+  std::vector<SurfacePoint> samples;
+  surface.sample(p.samples, p.seed, samples);
+  std::vector<Vec3> q(samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) q[i] = samples[i].position;
+  if (Status st = coverage_counts(poses, p.tool, q, out.counts); !st) return st;
+  summarize_counts(out.counts, out);
+  out.length = path.length();
+  out.turning = turning_angle(poses);
+  out.poses = size_t(poses.size());
+  out.spacing = poses.spacing;
+  if (p.keep_samples) out.sample_points = std::move(samples);
+  return Status::Ok();
+}
+
+std::string metrics_json(const EvalResult& r) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "{\"U\": %.10g, \"C\": %.10g, \"O\": %.10g, \"Max\": %d, \"Cost\": %.10g, \"L\": %.10g, \"T\": %.10g, "
+                "\"poses\": %zu, \"samples\": %zu, \"spacing\": %.10g}",
+                r.U, r.C, r.O, r.max_count, r.cost, r.length, r.turning, r.poses, r.samples, r.spacing);
+  return buf;
+}
+
+// ---- CoverageState -----------------------------------------------------------------
+
+void CoverageState::build_slot(Index j, const Waypoint& a, const Waypoint* b, Slot& s) const {
+  (void)j;
+  s.pos.clear(); s.nrm.clear(); s.tan.clear();
+  const Index m = b ? Index(std::max(1.0, std::ceil((b->position - a.position).norm() / spacing_))) : 1;
+  s.pos.resize(size_t(m));
+  s.nrm.resize(size_t(m));
+  s.tan.resize(size_t(m));
+  for (Index k = 0; k < m; ++k)
+    detail::make_pose(*surface_, a, b, b ? double(k) / m : 0.0, params_.resample.normals, s.pos[k], s.nrm[k]);
+}
+
+Status CoverageState::init(const Surface& surface, const Path& path, const EvalParams& params) {
+  *this = CoverageState();
+  if (Status st = check_eval_arguments(surface, path, params); !st) return st;
+  surface_ = &surface;
+  params_ = params;
+  params_.resample.mode = Resampling::per_edge;
+  if (Status st = detail::spacing_for(path, params.tool, params.resample, spacing_); !st) return st;
+  path_ = path;
+  surface.sample(params.samples, params.seed, samples_);
+  std::vector<Vec3> q(samples_.size());
+  for (size_t i = 0; i < q.size(); ++i) q[i] = samples_[i].position;
+  grid_.build(q, kCoverageCellFactor * std::sqrt(params.tool.radius * params.tool.radius + params.tool.depth * params.tool.depth));
+  return rebuild();
+}
+
+DensePoses CoverageState::dense_poses() const {
+  DensePoses d;
+  d.spacing = spacing_;
+  d.length = length_;
+  for (Index s = 0; s < path_.num_segments(); ++s) {
+    for (Index j = path_.segment_offsets[s]; j < path_.segment_offsets[s + 1]; ++j) {
+      const Slot& sl = slots_[j];
+      d.position.insert(d.position.end(), sl.pos.begin(), sl.pos.end());
+      d.normal.insert(d.normal.end(), sl.nrm.begin(), sl.nrm.end());
+      d.tangent.insert(d.tangent.end(), sl.tan.begin(), sl.tan.end());
+      d.edge.insert(d.edge.end(), sl.pos.size(), j);
+    }
+    d.segment_offsets.push_back(d.size());
+  }
+  return d;
+}
+
+Status CoverageState::rebuild() {
+  if (!surface_) return error(Code::invalid_argument, "coverage state: init() was not called");
+  pending_ = false;
+  const Index W = path_.size();
+  seg_of_.assign(size_t(W), 0);
+  slots_.assign(size_t(W), Slot());
+  double estimate = 0;
+  for (Index j = 0; j + 1 < W; ++j) estimate += (path_.waypoints[j + 1].position - path_.waypoints[j].position).norm() / spacing_ + 1;
+  if (estimate > double(params_.resample.max_poses)) return error(Code::budget_exceeded, "coverage state: too many poses");
+  for (Index s = 0; s < path_.num_segments(); ++s) {
+    const Index a = path_.segment_offsets[s], b = path_.segment_offsets[s + 1];
+    for (Index j = a; j < b; ++j) {
+      seg_of_[j] = s;
+      build_slot(j, path_.waypoints[j], j + 1 < b ? &path_.waypoints[j + 1] : nullptr, slots_[j]);
+    }
+  }
+  DensePoses d = dense_poses();
+  compute_tangents(d);
+  size_t o = 0;
+  for (Slot& sl : slots_)
+    for (Vec3& t : sl.tan) t = d.tangent[o++];
+  poses_ = size_t(d.size());
+  length_ = path_.length();
+  turning_ = turning_angle(d);
+  std::vector<Vec3> q(samples_.size());
+  for (size_t i = 0; i < q.size(); ++i) q[i] = samples_[i].position;
+  if (Status st = coverage_counts(d, params_.tool, q, counts_); !st) return st;
+  hist_.assign(1, 0);
+  for (int c : counts_) {
+    if (size_t(c) >= hist_.size()) hist_.resize(size_t(c) + 1, 0);
+    ++hist_[size_t(c)];
+  }
+  return Status::Ok();
+}
+
+CoverageState::Figures CoverageState::figures() const {
+  Figures f;
+  const double N = samples_.empty() ? 1.0 : double(samples_.size());
+  size_t dev = 0, over = 0;
+  for (size_t c = 0; c < hist_.size(); ++c) {
+    dev += hist_[c] * (c == 0 ? 1 : c - 1);
+    if (c >= 2) over += hist_[c];
+    if (hist_[c]) f.max_count = int(c);
+  }
+  f.U = (hist_.empty() ? 0 : hist_[0]) / N;
+  f.C = (hist_.size() > 1 ? hist_[1] : 0) / N;
+  f.O = over / N;
+  f.cost = dev / N;
+  f.length = length_;
+  f.turning = turning_;
+  f.poses = poses_;
+  f.samples = samples_.size();
+  return f;
+}
+
+Status CoverageState::propose(Index j, const Vec3& position, const Vec3& normal, Figures& after) {
+  pending_ = false;
+  touched_.clear();
+  if (!surface_) return error(Code::invalid_argument, "coverage state: init() was not called");
+  if (j < 0 || j >= path_.size())
+    return error(Code::invalid_argument, "propose: waypoint " + std::to_string(j) + " out of range [0, " +
+                                             std::to_string(path_.size()) + ")");
+  if (!finite3(position) || !finite3(normal)) return error(Code::invalid_argument, "propose: non-finite position or normal");
+  const Index s = seg_of_[j], first = path_.segment_offsets[s], last = path_.segment_offsets[s + 1] - 1;
+  const Index lo = std::max(first, j - 1), hi = j;
+  Waypoint moved = path_.waypoints[j];
+  moved.position = position;
+  moved.normal = normal;
+  auto wp = [&](Index i) -> const Waypoint& { return i == j ? moved : path_.waypoints[i]; };
+  pslots_.resize(size_t(hi - lo + 1));
+  for (Index i = lo; i <= hi; ++i) build_slot(i, wp(i), i < last ? &wp(i + 1) : nullptr, pslots_[i - lo]);
+
+  // Window: up to two context poses on each side of the block, then the block.
+  struct Ref { Index slot, k; };
+  std::vector<Ref> before, after_ctx;  // before: nearest first
+  for (Index i = lo - 1; i >= first && before.size() < 2; --i)
+    for (Index k = Index(slots_[i].pos.size()) - 1; k >= 0 && before.size() < 2; --k) before.push_back({i, k});
+  for (Index i = hi + 1; i <= last && after_ctx.size() < 2; ++i)
+    for (Index k = 0; k < Index(slots_[i].pos.size()) && after_ctx.size() < 2; ++k) after_ctx.push_back({i, k});
+  // sequences (old and new) of positions/normals/tangents over the window
+  auto build_seq = [&](bool fresh, std::vector<Vec3>& P, std::vector<Vec3>& N, std::vector<Vec3>& X) {
+    P.clear(); N.clear(); X.clear();
+    for (size_t b = before.size(); b-- > 0;) {
+      const Slot& sl = slots_[before[b].slot];
+      P.push_back(sl.pos[before[b].k]); N.push_back(sl.nrm[before[b].k]); X.push_back(sl.tan[before[b].k]);
+    }
+    for (Index i = lo; i <= hi; ++i) {
+      const Slot& sl = fresh ? pslots_[i - lo] : slots_[i];
+      P.insert(P.end(), sl.pos.begin(), sl.pos.end());
+      N.insert(N.end(), sl.nrm.begin(), sl.nrm.end());
+      X.insert(X.end(), sl.tan.begin(), sl.tan.end());
+    }
+    for (const Ref& r : after_ctx) {
+      const Slot& sl = slots_[r.slot];
+      P.push_back(sl.pos[r.k]); N.push_back(sl.nrm[r.k]); X.push_back(sl.tan[r.k]);
+    }
+  };
+  std::vector<Vec3> P0, N0, X0, P1, N1, X1;
+  build_seq(false, P0, N0, X0);
+  build_seq(true, P1, N1, X1);
+  const Index nb = Index(before.size()), na = Index(after_ctx.size());
+  const Index nold = Index(P0.size()) - nb - na, nnew = Index(P1.size()) - nb - na;
+  // new tangents: the nearest context pose on each side and the whole block
+  {
+    const Index n = Index(P1.size());
+    const Index from = nb > 0 ? nb - 1 : 0, to = na > 0 ? nb + nnew : n - 1;
+    for (Index i = from; i <= to; ++i) {
+      const bool has_prev = i > 0, has_next = i + 1 < n;
+      // at the window's ends, a missing neighbour means the segment ends there
+      X1[i] = frame_tangent(has_prev ? &P1[i - 1] : nullptr, P1[i], has_next ? &P1[i + 1] : nullptr, N1[i]);
+    }
+  }
+  auto angle_sum = [](const std::vector<Vec3>& N, const std::vector<Vec3>& X) {
+    double t = 0;
+    for (size_t i = 0; i + 1 < N.size(); ++i) t += frame_angle(N[i], X[i], N[i + 1], X[i + 1]);
+    return t;
+  };
+  pturning_ = turning_ + angle_sum(N1, X1) - angle_sum(N0, X0);
+  double dl = 0;
+  if (j > first) dl += (position - path_.waypoints[j - 1].position).norm() - (path_.waypoints[j].position - path_.waypoints[j - 1].position).norm();
+  if (j < last) dl += (path_.waypoints[j + 1].position - position).norm() - (path_.waypoints[j + 1].position - path_.waypoints[j].position).norm();
+  plength_ = length_ + dl;
+  pposes_ = poses_ + size_t(nnew) - size_t(nold);
+  ptan_.clear(); ptan_val_.clear();
+  if (nb > 0) { ptan_.push_back({before[0].slot, before[0].k}); ptan_val_.push_back(X1[nb - 1]); }
+  if (na > 0) { ptan_.push_back({after_ctx[0].slot, after_ctx[0].k}); ptan_val_.push_back(X1[nb + nnew]); }
+
+  // Coverage: every sample within R of the block's box (old and new poses) is tested
+  // against all block poses; those some block pose covers are the touched samples.
+  const Tool& tool = params_.tool;
+  const double R = std::sqrt(tool.radius * tool.radius + tool.depth * tool.depth);
+  const Index nblock = nold + nnew;
+  auto& S = scratch_;
+  S.bx.resize(size_t(nblock)); S.by.resize(size_t(nblock)); S.bz.resize(size_t(nblock));
+  S.bnx.resize(size_t(nblock)); S.bny.resize(size_t(nblock)); S.bnz.resize(size_t(nblock));
+  S.c.resize(size_t(nblock));
+  Eigen::AlignedBox3d box;
+  box.setEmpty();
+  for (Index m = 0; m < nblock; ++m) {
+    const Vec3& p = m < nold ? P0[nb + m] : P1[nb + m - nold];
+    const Vec3& n = m < nold ? N0[nb + m] : N1[nb + m - nold];
+    S.bx[m] = p.x(); S.by[m] = p.y(); S.bz[m] = p.z();
+    S.bnx[m] = n.x(); S.bny[m] = n.y(); S.bnz[m] = n.z();
+    box.extend(p);
+  }
+  const double *X = grid_.x(), *Y = grid_.y(), *Z = grid_.z();
+  const double r2 = tool.radius * tool.radius, d = tool.depth;
+  pnew_counts_.clear();
+  std::vector<size_t>& hist = S.hist;
+  hist = hist_;
+  grid_.for_each_range(box.min() - Vec3(R, R, R), box.max() + Vec3(R, R, R), [&](Index k0, Index k1) {
+    for (Index k = k0; k < k1; ++k) {
+      const double qx = X[k], qy = Y[k], qz = Z[k];
+      int any = 0;
+      for (Index m = 0; m < nblock; ++m) {  // branch-free contact tests against the block
+        const double wx = qx - S.bx[m], wy = qy - S.by[m], wz = qz - S.bz[m];
+        const double h = wx * S.bnx[m] + wy * S.bny[m] + wz * S.bnz[m];
+        const int c = (std::abs(h) <= d) & (wx * wx + wy * wy + wz * wz - h * h <= r2);
+        S.c[m] = uint8_t(c);
+        any |= c;
+      }
+      if (!any) continue;
+      const Vec3 q(qx, qy, qz);
+      const bool cb = nb > 0 && covers(tool, P0[nb - 1], N0[nb - 1], q);
+      const bool ca = na > 0 && covers(tool, P0[nb + nold], N0[nb + nold], q);
+      auto terms = [&](Index off, Index len) {  // n-terms of the block and of the pose after it
+        int sum = 0;
+        bool prev = cb;
+        for (Index i = 0; i < len; ++i) {
+          const bool c = S.c[off + i] != 0;
+          sum += c && !prev;
+          prev = c;
+        }
+        if (na > 0) sum += ca && !prev;
+        return sum;
+      };
+      const Index id = grid_.order()[k];
+      const int delta = terms(nold, nnew) - terms(0, nold);
+      const int nc = counts_[id] + delta;
+      touched_.push_back(id);
+      pnew_counts_.push_back(nc);
+      if (delta != 0) {
+        --hist[size_t(counts_[id])];
+        if (size_t(nc) >= hist.size()) hist.resize(size_t(nc) + 1, 0);
+        ++hist[size_t(nc)];
+      }
+    }
+  });
+  // figures after the move
+  const double N = samples_.empty() ? 1.0 : double(samples_.size());
+  size_t dev = 0, over = 0;
+  after = Figures();
+  for (size_t c = 0; c < hist.size(); ++c) {
+    dev += hist[c] * (c == 0 ? 1 : c - 1);
+    if (c >= 2) over += hist[c];
+    if (hist[c]) after.max_count = int(c);
+  }
+  after.U = hist[0] / N;
+  after.C = (hist.size() > 1 ? hist[1] : 0) / N;
+  after.O = over / N;
+  after.cost = dev / N;
+  after.length = plength_;
+  after.turning = pturning_;
+  after.poses = pposes_;
+  after.samples = samples_.size();
+  pending_ = true;
+  pj_ = j; plo_ = lo; phi_ = hi;
+  pwaypoint_ = moved;
+  // keep the block's new tangents with the pending slots
+  {
+    size_t o = size_t(nb);
+    for (Slot& sl : pslots_)
+      for (Vec3& x : sl.tan) x = X1[o++];
+  }
+  return Status::Ok();
+}
+
+void CoverageState::commit() {
+  if (!pending_) return;
+  pending_ = false;
+  for (size_t i = 0; i < ptan_.size(); ++i) slots_[ptan_[i].first].tan[ptan_[i].second] = ptan_val_[i];
+  for (Index i = plo_; i <= phi_; ++i) slots_[i] = std::move(pslots_[i - plo_]);
+  path_.waypoints[pj_] = pwaypoint_;
+  for (size_t t = 0; t < touched_.size(); ++t) {
+    const Index id = touched_[t];
+    const int oc = counts_[id], nc = pnew_counts_[t];
+    if (oc == nc) continue;
+    --hist_[size_t(oc)];
+    if (size_t(nc) >= hist_.size()) hist_.resize(size_t(nc) + 1, 0);
+    ++hist_[size_t(nc)];
+    counts_[id] = nc;
+  }
+  while (hist_.size() > 1 && hist_.back() == 0) hist_.pop_back();
+  turning_ = pturning_;
+  length_ = plength_;
+  poses_ = pposes_;
+}
+
+}  // namespace nuc
+// ---- 65_baselines.hpp (implementation) -------------------------------------
+namespace nuc {
+
+const char* baseline_name(BaselineKind k) noexcept {
+  switch (k) {
+    case BaselineKind::boustrophedon: return "boustrophedon";
+    case BaselineKind::spiral: return "spiral";
+  }
+  return "unknown";
+}
+
+bool parse_baseline_kind(const std::string& s, BaselineKind& out) {
+  if (s == "boustrophedon" || s == "zigzag") { out = BaselineKind::boustrophedon; return true; }
+  if (s == "spiral") { out = BaselineKind::spiral; return true; }
+  return false;
+}
+
+namespace detail {
+
+inline Status check_baseline(const Surface& s, const BaselineParams& p, Eigen::AlignedBox2d& box) {
+  if (!s.has_chart())
+    return error(Code::unsupported, "baseline: surface '" + s.name() +
+                                        "' has no (u, v) chart (fit a B-spline surface to get one)");
+  box = s.chart_bounds();
+  if (box.isEmpty() || !(box.sizes().minCoeff() > 0) || !std::isfinite(box.sizes().maxCoeff()))
+    return error(Code::unsupported, "baseline: surface '" + s.name() + "' reports no chart_bounds()");
+  if (!tool_ok(p.tool)) return tool_error(p.tool);
+  if (p.count < 0) return error(Code::invalid_argument, "baseline: count must be >= 0 (0 = the paper's rule)");
+  if (p.max_count < 1) return error(Code::invalid_argument, "baseline: max_count must be >= 1");
+  if (!(p.step >= 0) || !std::isfinite(p.step)) return error(Code::invalid_argument, "baseline: step must be >= 0 and finite");
+  return Status::Ok();
+}
+
+// Appends lifted waypoints along the chart segment a -> b, about `step` apart in 3-D
+// (the first point only if `with_first`).
+inline void lift_segment(const Surface& s, const Vec2& a, const Vec2& b, double step, bool with_first, Path& out) {
+  const Vec2 d = b - a;
+  auto push = [&](const Vec2& uv) {
+    const SurfacePoint sp = s.eval(uv);
+    Waypoint w;
+    w.position = sp.position;
+    w.normal = sp.normal;
+    out.waypoints.push_back(w);
+  };
+  if (with_first) push(a);
+  if (!(d.norm() > 0)) return;
+  double t = 0;
+  for (int guard = 0; guard < 10000000; ++guard) {
+    Vec3 su, sv;
+    s.eval(a + t * d, &su, &sv);
+    const double speed = (su * d.x() + sv * d.y()).norm();
+    const double dt = speed > 0 ? step / speed : 1.0;
+    t += std::max(dt, 1e-9);
+    if (t >= 1 - 1e-9) break;
+    push(a + t * d);
+  }
+  push(b);
+}
+
+// Inside intervals of the chart segment a -> b (t in [0, 1]), by marching and bisection.
+inline std::vector<std::pair<double, double>> inside_intervals(const Surface& s, const Vec2& a, const Vec2& b) {
+  std::vector<std::pair<double, double>> out;
+  const int n = 512;
+  auto in = [&](double t) { return s.chart_contains(a + t * (b - a)); };
+  auto refine = [&](double lo, double hi, bool lo_in) {  // the transition in (lo, hi)
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (in(mid) == lo_in) lo = mid; else hi = mid;
+    }
+    return lo_in ? lo : hi;  // stay on the inside
+  };
+  bool prev = in(0);
+  double start = 0;
+  for (int i = 1; i <= n; ++i) {
+    const double t = double(i) / n;
+    const bool cur = in(t);
+    if (cur != prev) {
+      const double x = refine(double(i - 1) / n, t, prev);
+      if (cur) start = x; else out.push_back({start, x});
+    }
+    prev = cur;
+  }
+  if (prev) out.push_back({start, 1.0});
+  std::vector<std::pair<double, double>> kept;
+  for (const auto& iv : out)
+    if (iv.second - iv.first > 1e-9) kept.push_back(iv);
+  return kept;
+}
+
+inline bool chart_line_inside(const Surface& s, const Vec2& a, const Vec2& b) {
+  for (int i = 0; i <= 64; ++i)
+    if (!s.chart_contains(a + (b - a) * (double(i) / 64))) return false;
+  return true;
+}
+
+inline Status build_boustrophedon(const Surface& s, const Eigen::AlignedBox2d& box, int count, double step, Path& out) {
+  out.clear();
+  const Vec2 lo = box.min(), hi = box.max();
+  const double dv = hi.y() - lo.y();
+  bool have_prev = false;
+  Vec2 prev_end = Vec2::Zero();
+  for (int i = 0; i < count; ++i) {
+    const double v = lo.y() + (i + 0.5) * dv / count;
+    const bool forward = i % 2 == 0;
+    const Vec2 a(forward ? lo.x() : hi.x(), v), b(forward ? hi.x() : lo.x(), v);
+    for (const auto& iv : inside_intervals(s, a, b)) {
+      const Vec2 p = a + iv.first * (b - a), q = a + iv.second * (b - a);
+      if (have_prev) {
+        if (chart_line_inside(s, prev_end, p)) {
+          lift_segment(s, prev_end, p, step, false, out);
+          lift_segment(s, p, q, step, false, out);
+        } else {
+          out.end_segment();
+          lift_segment(s, p, q, step, true, out);
+        }
+      } else {
+        lift_segment(s, p, q, step, true, out);
+      }
+      have_prev = true;
+      prev_end = q;
+    }
+  }
+  out.end_segment();
+  if (out.size() < 2) return error(Code::unsupported, "boustrophedon: the chart domain of '" + s.name() + "' is empty");
+  return Status::Ok();
+}
+
+inline double inscribed_radius(const Surface& s, const Vec2& c, const Eigen::AlignedBox2d& box) {
+  const double reach = box.diagonal().norm();
+  double best = reach;
+  for (int k = 0; k < 64; ++k) {
+    const double th = 6.28318530717958647692 * k / 64;
+    const Vec2 dir(std::cos(th), std::sin(th));
+    if (!s.chart_contains(c)) return 0;
+    // march out, then bisect the first exit
+    const int n = 256;
+    double inside = 0;
+    for (int i = 1; i <= n; ++i) {
+      const double r = reach * i / n;
+      if (!s.chart_contains(c + r * dir)) {
+        double a = inside, b = r;
+        for (int it = 0; it < 60; ++it) {
+          const double m = 0.5 * (a + b);
+          if (s.chart_contains(c + m * dir)) a = m; else b = m;
+        }
+        inside = a;
+        break;
+      }
+      inside = r;
+    }
+    best = std::min(best, inside);
+  }
+  return best;
+}
+
+inline Status build_spiral(const Surface& s, const Vec2& c, double R, int loops, double step, Path& out) {
+  out.clear();
+  if (!(R > 0)) return error(Code::unsupported, "spiral: the chart centre of '" + s.name() + "' is not inside its domain");
+  const double two_pi = 6.28318530717958647692;
+  const double theta_end = two_pi * loops, b = R / theta_end;  // rho = b theta
+  double th = 0;
+  for (int guard = 0; guard < 100000000; ++guard) {
+    const double rho = b * th;
+    const Vec2 uv = c + rho * Vec2(std::cos(th), std::sin(th));
+    Vec3 su, sv;
+    const SurfacePoint sp = s.eval(uv, &su, &sv);
+    Waypoint w;
+    w.position = sp.position;
+    w.normal = sp.normal;
+    out.waypoints.push_back(w);
+    if (th >= theta_end) break;
+    const Vec2 duv(b * std::cos(th) - rho * std::sin(th), b * std::sin(th) + rho * std::cos(th));
+    const double speed = (su * duv.x() + sv * duv.y()).norm();
+    th = std::min(theta_end, th + (speed > 0 ? step / speed : 1e-3));
+  }
+  out.end_segment();
+  return Status::Ok();
+}
+
+// max n(q) over the test points for a candidate path
+inline Status max_count_at(const Surface& s, const Path& path, const BaselineParams& p, const std::vector<Vec3>& pts,
+                           int& mx) {
+  mx = 0;
+  DensePoses poses;
+  if (Status st = resample_path(s, path, p.tool, p.resample, poses); !st) return st;
+  std::vector<int> counts;
+  if (Status st = coverage_counts(poses, p.tool, pts, counts); !st) return st;
+  for (int c : counts) mx = std::max(mx, c);
+  return Status::Ok();
+}
+
+// The paper's rule: largest count before the first with repeated coverage at the centre.
+template <class Build, class Points>
+Status count_rule(const Surface& s, const BaselineParams& p, Build&& build, Points&& points, int& count, int& evaluations) {
+  count = 1;
+  evaluations = 0;
+  for (int n = 1; n <= p.max_count; ++n) {
+    Path path;
+    if (Status st = build(n, path); !st) return st;
+    int mx = 0;
+    ++evaluations;
+    if (path.size() >= 2 && path.length() > 0) {
+      if (Status st = max_count_at(s, path, p, points(n), mx); !st) return st;
+    }
+    if (mx >= 2) break;
+    count = n;
+  }
+  return Status::Ok();
+}
+
+inline std::vector<Vec3> lifted(const Surface& s, const std::vector<Vec2>& uvs) {
+  std::vector<Vec3> out;
+  for (const Vec2& uv : uvs)
+    if (s.chart_contains(uv)) out.push_back(s.eval(uv).position);
+  return out;
+}
+
+}  // namespace detail
+
+Status boustrophedon_path(const Surface& s, const BaselineParams& p, Path& out, BaselineInfo* info) {
+  out.clear();
+  Eigen::AlignedBox2d box;
+  if (Status st = detail::check_baseline(s, p, box); !st) return st;
+  const double step = p.step > 0 ? p.step : p.tool.radius / 5;
+  const Vec2 c = box.center();
+  const double du = box.sizes().x(), dv = box.sizes().y();
+  auto build = [&](int n, Path& path) { return detail::build_boustrophedon(s, box, n, step, path); };
+  auto points = [&](int n) {
+    const double spacing = dv / n, wu = std::min(spacing, 0.25 * du);
+    std::vector<Vec2> uv;
+    for (int i = 0; i <= 10; ++i)
+      for (int j = 0; j <= 40; ++j) uv.push_back(c + Vec2(-wu + 2 * wu * i / 10, -spacing + 2 * spacing * j / 40));
+    return detail::lifted(s, uv);
+  };
+  int count = p.count, evaluations = 0;
+  if (count == 0)
+    if (Status st = detail::count_rule(s, p, build, points, count, evaluations); !st) return st;
+  if (Status st = build(count, out); !st) return st;
+  if (info) *info = BaselineInfo{count, dv / count, evaluations};
+  return Status::Ok();
+}
+
+Status spiral_path(const Surface& s, const BaselineParams& p, Path& out, BaselineInfo* info) {
+  out.clear();
+  Eigen::AlignedBox2d box;
+  if (Status st = detail::check_baseline(s, p, box); !st) return st;
+  const double step = p.step > 0 ? p.step : p.tool.radius / 5;
+  const Vec2 c = box.center();
+  const double R = detail::inscribed_radius(s, c, box);
+  auto build = [&](int n, Path& path) { return detail::build_spiral(s, c, R, n, step, path); };
+  auto points = [&](int n) {
+    const double pitch = R / n, r0 = 0.5 * pitch, r1 = std::min(1.5 * pitch, R);
+    std::vector<Vec2> uv;
+    for (int i = 0; i < 24; ++i) {
+      const double th = 6.28318530717958647692 * i / 24;
+      for (int j = 0; j <= 8; ++j) uv.push_back(c + (r0 + (r1 - r0) * j / 8) * Vec2(std::cos(th), std::sin(th)));
+    }
+    return detail::lifted(s, uv);
+  };
+  int count = p.count, evaluations = 0;
+  if (count == 0)
+    if (Status st = detail::count_rule(s, p, build, points, count, evaluations); !st) return st;
+  if (Status st = build(count, out); !st) return st;
+  if (info) *info = BaselineInfo{count, R / count, evaluations};
+  return Status::Ok();
+}
+
+Status baseline_path(BaselineKind kind, const Surface& s, const BaselineParams& p, Path& out, BaselineInfo* info) {
+  return kind == BaselineKind::spiral ? spiral_path(s, p, out, info) : boustrophedon_path(s, p, out, info);
 }
 
 }  // namespace nuc

@@ -16,6 +16,13 @@
  *  - Thread safety: no global mutable state. Distinct handles may be used from distinct
  *    threads at once; one handle must not be used from two threads at once.
  *  - No exception ever crosses this boundary; nothing is printed.
+ *  - Memory: every allocation goes through the C++ global operator new / malloc (the
+ *    library holds no allocator of its own, and its containers are std:: ones, so a
+ *    per-call allocator cannot be threaded through without changing the C++ API). To
+ *    route it, replace operator new/delete (C++) or malloc/free (glibc, newlib) in the
+ *    program, as tests/c_memory.c does to count. What a call may need is bounded: see
+ *    the NUC_MEMORY_BOUND_* macros below (checked by tests/c_memory.c). Every byte a call
+ *    allocates is released before it returns, except what the output handle keeps.
  */
 #ifndef NUC_C_H_INCLUDED
 #define NUC_C_H_INCLUDED
@@ -35,6 +42,16 @@
 #else
 #define NUC_API
 #endif
+
+/* Memory bounds: peak heap bytes a call allocates beyond its inputs (64-bit targets; on
+ * 32-bit ones the figures are smaller), in the sizes of the mesh it works on: V vertices,
+ * F faces, C face corners (3F for triangles). Measured by tests/c_memory.c with a margin of
+ * at least 2x over the observed peak, which covers std::vector's growth by doubling. Use
+ * them to size a firmware heap. Loading is bounded by the file's size in bytes. */
+#define NUC_MEMORY_BOUND_MESH_SET(V, F, C) (96u * (size_t)(V) + 16u * (size_t)(F) + 16u * (size_t)(C) + 65536u)
+#define NUC_MEMORY_BOUND_SUBDIVIDE(V, F, C) (48u * (size_t)(V) + 32u * (size_t)(F) + 96u * (size_t)(C) + 65536u)
+#define NUC_MEMORY_BOUND_SKELETON(V, F, C) (48u * (size_t)(V) + 32u * (size_t)(F) + 160u * (size_t)(C) + 65536u)
+#define NUC_MEMORY_BOUND_LOAD(FILE_BYTES) (16u * (size_t)(FILE_BYTES) + 2097152u)
 
 #ifdef __cplusplus
 extern "C" {
@@ -63,8 +80,12 @@ NUC_API uint32_t nuc_version_number(void);
 /** "0.1.0" */
 NUC_API const char* nuc_version(void);
 
-/* ---- Mesh --------------------------------------------------------------------- */
+/* Opaque handles. */
 typedef struct nuc_mesh nuc_mesh;
+typedef struct nuc_path nuc_path;
+typedef struct nuc_surface nuc_surface;
+
+/* ---- Mesh --------------------------------------------------------------------- */
 
 NUC_API nuc_status nuc_mesh_create(nuc_mesh** out_mesh);
 NUC_API void nuc_mesh_destroy(nuc_mesh* mesh);
@@ -154,7 +175,6 @@ NUC_API nuc_status nuc_mesh_copy(const nuc_mesh* src, nuc_mesh* dst);
 NUC_API nuc_status nuc_mesh_area_bounds(const nuc_mesh* mesh, double* out_area, double* out_bounds6);
 
 /* ---- Path ---------------------------------------------------------------------- */
-typedef struct nuc_path nuc_path;
 
 NUC_API nuc_status nuc_path_create(nuc_path** out_path);
 NUC_API void nuc_path_destroy(nuc_path* path);

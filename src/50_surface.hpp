@@ -33,6 +33,878 @@ class Surface {
   virtual SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const {
     (void)uv; (void)du; (void)dv; return SurfacePoint{};
   }
+  /// Bounding box of the chart domain in (u, v); empty when there is no chart. The
+  /// baselines (65_baselines.hpp) lay their passes out in this box.
+  virtual Eigen::AlignedBox2d chart_bounds() const { return Eigen::AlignedBox2d(); }
 };
+
+// [SECTION] Analytic surfaces: saddles and the wok
+/// A height field z = f(x, y) over a chart domain centred at the origin: the square
+/// [-a, a]^2 or the disc x^2 + y^2 <= a^2. The chart is (u, v) = (x, y); the normal is
+/// the upward one, (-f_x, -f_y, 1) normalised. Lengths in metres (any unit works).
+///
+/// closest_point: Newton on |S(u,v) - q|^2 over the chart (exact Hessian, Gauss-Newton
+/// where it is not positive definite, backtracking), with the border handled
+/// separately: when the interior solution is outside the domain or the border is
+/// nearer (in x, y) than the interior foot point, the minimum over each border curve
+/// (1-D Newton from a coarse scan) competes; so a foot point may lie on the border curve.
+/// area: Gauss-Legendre quadrature of sqrt(1 + |grad f|^2) (relative error < 1e-12
+/// for the built-in surfaces). sample: uniform (x, y) in the domain kept with
+/// probability sqrt(1 + |grad f|^2) / max of it (rejection against the area element).
+class HeightFieldSurface : public Surface {
+ public:
+  enum class Domain { square, disc };
+  /// Height and its first and second derivatives at (x, y).
+  struct Jet { double f, fx, fy, fxx, fxy, fyy; };
+  virtual Jet jet(double x, double y) const = 0;
+
+  Domain domain() const { return domain_; }
+  double half_width() const { return a_; }
+
+  std::string name() const override { return name_; }
+  SurfacePoint closest_point(const Vec3& q) const override;
+  void sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const override;
+  double area() const override { return area_; }
+  Eigen::AlignedBox3d bounds() const override { return bounds_; }
+  bool has_chart() const override { return true; }
+  bool chart_contains(const Vec2& uv) const override;
+  SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const override;
+  Eigen::AlignedBox2d chart_bounds() const override {
+    return Eigen::AlignedBox2d(Vec2(-a_, -a_), Vec2(a_, a_));
+  }
+
+ protected:
+  HeightFieldSurface(Domain d, double half_width, std::string name)
+      : domain_(d), a_(half_width), name_(std::move(name)) {}
+  /// Derived constructors call this last (it evaluates jet()): caches the area, the
+  /// bounds (z range given) and the maximum of the area element (for sampling).
+  void finish(double z_min, double z_max, double max_area_element);
+
+ private:
+  double dist2(double u, double v, const Vec3& q) const;
+  void interior_newton(const Vec3& q, double& u, double& v) const;
+  double border_min(const Vec3& q, Vec2& best) const;
+  Domain domain_;
+  double a_;
+  std::string name_;
+  double area_ = 0, max_area_element_ = 1;
+  Eigen::AlignedBox3d bounds_;
+};
+
+/// Saddle z = k (x^2 - y^2) on [-a, a]^2. The paper's benchmarks: a = 0.15 m and
+/// k = 2 (flat), 5 (middle), 10 (steep) per metre. Requires finite k, a > 0 (asserted).
+class SaddleSurface final : public HeightFieldSurface {
+ public:
+  explicit SaddleSurface(double k, double half_width = 0.15, std::string name = "saddle");
+  Jet jet(double x, double y) const override {
+    return Jet{k_ * (x * x - y * y), 2 * k_ * x, -2 * k_ * y, 2 * k_, 0.0, -2 * k_};
+  }
+  double k() const { return k_; }
+  /// Rows of near-equilateral triangles whose vertices are spaced evenly in arc length
+  /// along x and along y (exact for this surface: z's x-part depends on x only), so
+  /// 3-D edges are about edge_length everywhere; border vertices lie on the border.
+  /// Fails on edge_length <= 0 / NaN, or above 20 million vertices (budget_exceeded).
+  Status tessellate(double edge_length, Mesh& out) const override;
+ private:
+  double k_;
+};
+
+/// Paraboloid bowl z = c (x^2 + y^2) on the disc x^2 + y^2 <= a^2: the wok of the
+/// paper's experiment is c = 4 per metre, a = 0.15 m. Requires finite c, a > 0.
+class ParaboloidSurface final : public HeightFieldSurface {
+ public:
+  explicit ParaboloidSurface(double c, double radius = 0.15, std::string name = "paraboloid");
+  Jet jet(double x, double y) const override {
+    return Jet{c_ * (x * x + y * y), 2 * c_ * x, 2 * c_ * y, 2 * c_, 0.0, 2 * c_};
+  }
+  double c() const { return c_; }
+  /// Closed form: pi / (6 c^2) ((1 + 4 c^2 a^2)^(3/2) - 1) (a^2 pi when c = 0).
+  double exact_area() const;
+  /// Concentric rings spaced evenly in radial arc length (centre vertex, outer ring on
+  /// the rim), each ring with about 2 pi rho / edge_length vertices.
+  Status tessellate(double edge_length, Mesh& out) const override;
+ private:
+  double c_;
+};
+
+// [SECTION] Mesh surfaces
+/// A polygon mesh as a surface: closest point through a TriangleTree over its fan
+/// triangulation; the normal anywhere is the barycentric interpolation of area-weighted
+/// vertex normals (consistent with the face winding), normalised (the triangle's own
+/// normal where that interpolation vanishes); area-uniform sampling from a cumulative
+/// area table. Works for any mesh with valid indices: open, closed, with holes, any genus.
+/// SurfacePoint::face is the source polygon.
+class MeshSurface final : public Surface {
+ public:
+  /// Builds the surface (copies the mesh). Fails with Code::invalid_mesh, naming the
+  /// face or vertex, on: no faces, a face with < 3 corners, an index out of range, a
+  /// non-finite coordinate, zero total area.
+  static Status create(const Mesh& mesh, std::unique_ptr<MeshSurface>& out, std::string name = "mesh");
+
+  std::string name() const override { return name_; }
+  SurfacePoint closest_point(const Vec3& q) const override;
+  void sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const override;
+  double area() const override { return area_; }
+  Eigen::AlignedBox3d bounds() const override { return bounds_; }
+  /// The mesh itself, triangulated (edge_length is ignored: the mesh is the surface).
+  Status tessellate(double edge_length, Mesh& out) const override;
+
+  const Mesh& mesh() const { return mesh_; }
+  const std::vector<Vec3>& vertex_normals() const { return vnormals_; }
+  /// The point with barycentric coordinates `bary` on triangle `tri` of the fan
+  /// triangulation, with its interpolated normal.
+  SurfacePoint point_on_triangle(Index tri, const Vec3& bary) const;
+  Index num_triangles() const { return Index(tri_face_.size()); }
+
+ private:
+  MeshSurface() = default;
+  Mesh mesh_;
+  std::string name_;
+  TriangleTree tree_;
+  std::vector<Index> tri_face_;
+  std::vector<Vec3> vnormals_;
+  std::vector<double> cumulative_area_;
+  double area_ = 0;
+  Eigen::AlignedBox3d bounds_;
+};
+
+// [SECTION] Built-in benchmark surfaces
+/// The full Stanford bunny of the npm package `bunny` (1839 vertices, 3674 triangles,
+/// closed, genus 0; embedded in this header, same data as data/bunny.obj), scaled by a
+/// single factor so its bounding-box diagonal is 0.30 m, with the box centred at the
+/// origin. y is up; the bunny looks toward -x.
+Mesh bunny_mesh();
+
+/// The frontal patch of bunny_mesh() (face and chest, the paper's Fig. 12-13), cut by
+/// this rule (all steps deterministic):
+///  1. view direction v = (-1, 0, 0), the way the bunny looks;
+///  2. centre c = first hit of the ray travelling along +x at height
+///     y = y_min + 0.40 (y_max - y_min) and z = 0 (the bounding-box centre);
+///  3. candidates: triangles whose centroid lies within 0.075 m of c and whose unit
+///     normal n has n . v >= cos 65 deg;
+///  4. smoothing, at most 20 rounds until nothing changes: drop the candidates with at
+///     most one edge neighbour among the candidates, then add the triangles with at
+///     least two edge neighbours among them;
+///  5. keep the largest edge-connected component (ties: the lowest triangle index);
+///  6. make it disk-like: add every connected component of the rest of the bunny but
+///     the largest (fills holes), then, at any vertex where the patch is not a single
+///     fan of triangles, add the vertex's other triangles; repeat 6 until stable.
+/// The result is one component, manifold, with exactly one boundary loop (tested).
+/// Fails with Code::internal if that ever did not hold.
+Status bunny_front_mesh(Mesh& out);
+
+/// Names accepted by make_builtin_surface(): saddle-flat, saddle-middle, saddle-steep,
+/// wok, bunny-front, bunny.
+const std::vector<std::string>& builtin_surface_names();
+
+/// The benchmark surfaces of the paper (Sec. V-A): saddle-flat / -middle / -steep =
+/// SaddleSurface k = 2 / 5 / 10 per m on [-0.15, 0.15]^2 m; wok = ParaboloidSurface c = 4
+/// per m, radius 0.15 m; bunny-front = MeshSurface of bunny_front_mesh(); bunny = the
+/// whole closed bunny (MeshSurface). Unknown name: nullptr and Code::invalid_argument
+/// listing the names (st may be nullptr).
+std::unique_ptr<Surface> make_builtin_surface(const std::string& name, Status* st = nullptr);
+
+}  // namespace nuc
+//@@IMPLEMENTATION
+namespace nuc {
+
+namespace detail {
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre polynomial).
+inline void gauss_legendre(int n, std::vector<double>& x, std::vector<double>& w) {
+  const double pi = 3.14159265358979323846;
+  x.assign(size_t(n), 0.0);
+  w.assign(size_t(n), 0.0);
+  for (int i = 0; i < (n + 1) / 2; ++i) {
+    double z = std::cos(pi * (i + 0.75) / (n + 0.5)), dp = 1;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1, p1 = 0;
+      for (int j = 1; j <= n; ++j) {
+        const double p2 = p1;
+        p1 = p0;
+        p0 = ((2.0 * j - 1) * z * p1 - (j - 1.0) * p2) / j;
+      }
+      dp = n * (z * p0 - p1) / (z * z - 1);
+      const double dz = p0 / dp;
+      z -= dz;
+      if (std::abs(dz) < 1e-16) break;
+    }
+    x[i] = -z;
+    x[n - 1 - i] = z;
+    w[i] = w[n - 1 - i] = 2 / ((1 - z * z) * dp * dp);
+  }
+}
+
+// Arc length of the parabola t -> (t, b t^2) from 0 to t, and its inverse.
+inline double parabola_arc(double b, double t) {
+  const double g = 2 * b;
+  if (std::abs(g * t) < 1e-8) return t;
+  const double s = std::sqrt(1 + g * g * t * t);
+  return 0.5 * t * s + std::asinh(g * t) / (2 * g);
+}
+inline double parabola_arc_inverse(double b, double s) {
+  double t = s;  // arc >= |t|, so |t| <= |s|: Newton from s descends monotonically
+  for (int it = 0; it < 100; ++it) {
+    const double dt = (parabola_arc(b, t) - s) / std::sqrt(1 + 4 * b * b * t * t);
+    t -= dt;
+    if (std::abs(dt) <= 1e-15 * (std::abs(t) + 1e-300)) break;
+  }
+  return t;
+}
+
+// Triangulates the strip between two polylines A (below) and B (above), each ordered
+// by increasing `key` (x for grid rows, angle for rings), by always advancing the row
+// whose next vertex comes first. Counter-clockwise when A lies below B.
+inline void zip_rows(const std::vector<Index>& A, const std::vector<double>& ka, const std::vector<Index>& B,
+                     const std::vector<double>& kb, Mesh& m) {
+  size_t i = 0, j = 0;
+  while (i + 1 < A.size() || j + 1 < B.size()) {
+    const bool advance_a = j + 1 >= B.size() || (i + 1 < A.size() && ka[i + 1] <= kb[j + 1]);
+    if (advance_a) {
+      m.add_face({A[i], A[i + 1], B[j]});
+      ++i;
+    } else {
+      m.add_face({A[i], B[j + 1], B[j]});
+      ++j;
+    }
+  }
+}
+
+}  // namespace detail
+
+// ---- HeightFieldSurface ------------------------------------------------------------
+
+void HeightFieldSurface::finish(double z_min, double z_max, double max_area_element) {
+  max_area_element_ = max_area_element;
+  bounds_ = Eigen::AlignedBox3d(Vec3(-a_, -a_, z_min), Vec3(a_, a_, z_max));
+  // Composite Gauss-Legendre: 16 panels x 16 nodes per direction (polar for the disc,
+  // where the angle uses the trapezoid rule, spectrally accurate for periodic data).
+  std::vector<double> gx, gw;
+  detail::gauss_legendre(16, gx, gw);
+  const int panels = 16;
+  auto element = [&](double x, double y) {
+    const Jet j = jet(x, y);
+    return std::sqrt(1 + j.fx * j.fx + j.fy * j.fy);
+  };
+  double sum = 0;
+  if (domain_ == Domain::square) {
+    const double h = 2 * a_ / panels;
+    for (int pi = 0; pi < panels; ++pi)
+      for (size_t i = 0; i < gx.size(); ++i) {
+        const double x = -a_ + h * (pi + 0.5 * (gx[i] + 1));
+        double row = 0;
+        for (int pj = 0; pj < panels; ++pj)
+          for (size_t j = 0; j < gx.size(); ++j) row += gw[j] * element(x, -a_ + h * (pj + 0.5 * (gx[j] + 1)));
+        sum += gw[i] * row;
+      }
+    sum *= 0.25 * h * h;
+  } else {
+    const double pi2 = 6.28318530717958647692;
+    const int nt = 512;
+    const double h = a_ / panels;
+    for (int pr = 0; pr < panels; ++pr)
+      for (size_t i = 0; i < gx.size(); ++i) {
+        const double r = h * (pr + 0.5 * (gx[i] + 1));
+        double ring = 0;
+        for (int t = 0; t < nt; ++t) ring += element(r * std::cos(pi2 * t / nt), r * std::sin(pi2 * t / nt));
+        sum += gw[i] * r * ring * (pi2 / nt);
+      }
+    sum *= 0.5 * h;
+  }
+  area_ = sum;
+}
+
+bool HeightFieldSurface::chart_contains(const Vec2& uv) const {
+  if (domain_ == Domain::square) return std::abs(uv.x()) <= a_ && std::abs(uv.y()) <= a_;
+  return uv.squaredNorm() <= a_ * a_;
+}
+
+SurfacePoint HeightFieldSurface::eval(const Vec2& uv, Vec3* du, Vec3* dv) const {
+  const Jet j = jet(uv.x(), uv.y());
+  SurfacePoint sp;
+  sp.position = Vec3(uv.x(), uv.y(), j.f);
+  sp.normal = Vec3(-j.fx, -j.fy, 1).normalized();
+  sp.uv = uv;
+  if (du) *du = Vec3(1, 0, j.fx);
+  if (dv) *dv = Vec3(0, 1, j.fy);
+  return sp;
+}
+
+double HeightFieldSurface::dist2(double u, double v, const Vec3& q) const {
+  const double f = jet(u, v).f;
+  return (u - q.x()) * (u - q.x()) + (v - q.y()) * (v - q.y()) + (f - q.z()) * (f - q.z());
+}
+
+// Unconstrained Newton on D(u,v) = |S(u,v) - q|^2 / 2 (the formula of f extends past
+// the domain; the caller checks where the result lies).
+void HeightFieldSurface::interior_newton(const Vec3& q, double& u, double& v) const {
+  double D = dist2(u, v, q);
+  for (int it = 0; it < 60; ++it) {
+    const Jet j = jet(u, v);
+    const double ez = j.f - q.z();
+    const double gx = (u - q.x()) + ez * j.fx, gy = (v - q.y()) + ez * j.fy;
+    double h11 = 1 + j.fx * j.fx + ez * j.fxx, h12 = j.fx * j.fy + ez * j.fxy, h22 = 1 + j.fy * j.fy + ez * j.fyy;
+    double det = h11 * h22 - h12 * h12;
+    if (!(h11 > 0 && det > 1e-12 * (h11 * h22 + 1e-300))) {  // not convex here: Gauss-Newton
+      h11 = 1 + j.fx * j.fx; h12 = j.fx * j.fy; h22 = 1 + j.fy * j.fy;
+      det = h11 * h22 - h12 * h12;
+    }
+    const double su = -(h22 * gx - h12 * gy) / det, sv = -(h11 * gy - h12 * gx) / det;
+    double t = 1, Dn = dist2(u + su, v + sv, q);
+    for (int k = 0; k < 40 && Dn > D; ++k) { t *= 0.5; Dn = dist2(u + t * su, v + t * sv, q); }
+    if (Dn > D) break;  // no descent left: at the minimum up to rounding
+    u += t * su; v += t * sv; D = Dn;
+    if (std::abs(t * su) + std::abs(t * sv) <= 1e-15 * (a_ + std::abs(u) + std::abs(v))) break;
+  }
+}
+
+// Minimum of |S - q| over the border curve(s): coarse scan, then clamped 1-D Newton.
+double HeightFieldSurface::border_min(const Vec3& q, Vec2& best) const {
+  double best_d2 = std::numeric_limits<double>::infinity();
+  // A border curve is c(t) = (u(t), v(t)); c', c'' are its chart derivatives.
+  auto minimise = [&](auto curve, double lo, double hi, bool periodic, int scan) {
+    auto d2_at = [&](double t) { Vec2 c, c1, c2; curve(t, c, c1, c2); return dist2(c.x(), c.y(), q); };
+    double tb = lo, db = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= scan; ++i) {
+      const double t = lo + (hi - lo) * i / scan;
+      const double d = d2_at(t);
+      if (d < db) { db = d; tb = t; }
+    }
+    for (int it = 0; it < 60; ++it) {
+      Vec2 c, c1, c2;
+      curve(tb, c, c1, c2);
+      const Jet j = jet(c.x(), c.y());
+      const Vec3 e(c.x() - q.x(), c.y() - q.y(), j.f - q.z());
+      const Vec3 s1(c1.x(), c1.y(), j.fx * c1.x() + j.fy * c1.y());
+      const Vec3 s2(c2.x(), c2.y(),
+                    j.fx * c2.x() + j.fy * c2.y() + j.fxx * c1.x() * c1.x() + 2 * j.fxy * c1.x() * c1.y() +
+                        j.fyy * c1.y() * c1.y());
+      const double g = e.dot(s1);
+      double h = s1.squaredNorm() + e.dot(s2);
+      if (!(h > 1e-12 * s1.squaredNorm())) h = s1.squaredNorm();
+      const double step = -g / h;
+      double t = 1, tn = tb + step, dn;
+      for (int k = 0;; ++k) {
+        tn = tb + t * step;
+        if (!periodic) tn = std::min(hi, std::max(lo, tn));
+        dn = d2_at(tn);
+        if (dn <= db || k >= 40) break;
+        t *= 0.5;
+      }
+      if (dn > db) break;
+      const double moved = std::abs(tn - tb);
+      tb = tn; db = dn;
+      if (moved <= 1e-15 * (std::abs(hi - lo) + std::abs(tb))) break;
+    }
+    if (db < best_d2) {
+      Vec2 c, c1, c2;
+      curve(tb, c, c1, c2);
+      best_d2 = db;
+      best = c;
+    }
+  };
+  const double a = a_;
+  if (domain_ == Domain::square) {
+    for (int side = 0; side < 4; ++side) {
+      const double fixed = (side & 1) ? a : -a;
+      const bool along_v = side < 2;  // u fixed, v free
+      minimise([&](double t, Vec2& c, Vec2& c1, Vec2& c2) {
+                 c = along_v ? Vec2(fixed, t) : Vec2(t, fixed);
+                 c1 = along_v ? Vec2(0, 1) : Vec2(1, 0);
+                 c2 = Vec2(0, 0);
+               }, -a, a, false, 32);
+    }
+  } else {
+    const double pi2 = 6.28318530717958647692;
+    minimise([&](double t, Vec2& c, Vec2& c1, Vec2& c2) {
+               const double ct = std::cos(t), st = std::sin(t);
+               c = Vec2(a * ct, a * st);
+               c1 = Vec2(-a * st, a * ct);
+               c2 = Vec2(-a * ct, -a * st);
+             }, 0, pi2, true, 64);
+  }
+  return best_d2;
+}
+
+SurfacePoint HeightFieldSurface::closest_point(const Vec3& q) const {
+  const double a = a_;
+  double u = q.x(), v = q.y();
+  interior_newton(q, u, v);
+  bool inside = chart_contains(Vec2(u, v));
+  double d2 = inside ? dist2(u, v, q) : std::numeric_limits<double>::infinity();
+  // Far from the surface Newton from (q.x, q.y) may find a local minimum only: also
+  // start from the best node of a coarse grid over the domain.
+  if (!(d2 <= 0.01 * a * a)) {
+    double bu = 0, bv = 0, bd = std::numeric_limits<double>::infinity();
+    for (int i = 0; i <= 16; ++i)
+      for (int j = 0; j <= 16; ++j) {
+        const double x = -a + 2 * a * i / 16, y = -a + 2 * a * j / 16;
+        if (!chart_contains(Vec2(x, y))) continue;
+        const double d = dist2(x, y, q);
+        if (d < bd) { bd = d; bu = x; bv = y; }
+      }
+    interior_newton(q, bu, bv);
+    if (chart_contains(Vec2(bu, bv))) {
+      const double d = dist2(bu, bv, q);
+      if (d < d2) { d2 = d; u = bu; v = bv; inside = true; }
+    }
+  }
+  // The border can only be nearer if it is nearer in (x, y) than the interior foot point.
+  double border_xy;
+  if (domain_ == Domain::square)
+    border_xy = std::max(0.0, std::min(a - std::abs(q.x()), a - std::abs(q.y())));
+  else
+    border_xy = std::max(0.0, a - std::hypot(q.x(), q.y()));
+  if (!inside || border_xy * border_xy < d2) {
+    Vec2 b;
+    const double db = border_min(q, b);
+    if (db < d2) { d2 = db; u = b.x(); v = b.y(); }
+  }
+  // keep the foot point in the closed domain despite rounding
+  if (domain_ == Domain::square) {
+    u = std::min(a, std::max(-a, u));
+    v = std::min(a, std::max(-a, v));
+  } else {
+    const double r = std::hypot(u, v);
+    if (r > a) { u *= a / r; v *= a / r; }
+    while (u * u + v * v > a * a) { u *= 1 - 1e-16; v *= 1 - 1e-16; }  // rounding
+  }
+  return eval(Vec2(u, v));
+}
+
+void HeightFieldSurface::sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const {
+  out.clear();
+  out.reserve(n);
+  Rng rng(seed);
+  const double a = a_;
+  while (out.size() < n) {
+    const double x = rng.uniform(-a, a), y = rng.uniform(-a, a);
+    if (domain_ == Domain::disc && x * x + y * y > a * a) continue;
+    const Jet j = jet(x, y);
+    const double element = std::sqrt(1 + j.fx * j.fx + j.fy * j.fy);
+    if (rng.uniform() * max_area_element_ <= element) out.push_back(eval(Vec2(x, y)));
+  }
+}
+
+// ---- SaddleSurface / ParaboloidSurface ---------------------------------------------
+
+SaddleSurface::SaddleSurface(double k, double half_width, std::string name)
+    : HeightFieldSurface(Domain::square, half_width, std::move(name)), k_(k) {
+  NUC_ASSERT(std::isfinite(k) && half_width > 0 && std::isfinite(half_width));
+  const double za = std::abs(k) * half_width * half_width;
+  finish(-za, za, std::sqrt(1 + 8 * k * k * half_width * half_width));
+}
+
+Status SaddleSurface::tessellate(double edge, Mesh& out) const {
+  out.clear();
+  if (!(edge > 0) || !std::isfinite(edge))
+    return error(Code::invalid_argument, "tessellate: edge_length must be a positive finite number");
+  const double a = half_width();
+  const double S = detail::parabola_arc(k_, a);  // arc length from the centre to the border
+  const double row_step = edge * std::sqrt(3.0) / 2;
+  const double nrows_d = std::ceil(2 * S / row_step), ncols_d = std::ceil(2 * S / edge);
+  if (nrows_d * ncols_d > 2e7) return error(Code::budget_exceeded, "tessellate: more than 20 million vertices");
+  const int nrows = std::max(1, int(nrows_d)), ncols = std::max(1, int(ncols_d));
+  auto coord = [&](double s) { return std::min(a, std::max(-a, detail::parabola_arc_inverse(k_, s))); };
+  std::vector<Index> prev, cur;
+  std::vector<double> kprev, kcur;
+  for (int r = 0; r <= nrows; ++r) {
+    const double y = r == 0 ? -a : r == nrows ? a : coord(-S + 2 * S * r / nrows);
+    cur.clear(); kcur.clear();
+    std::vector<double> xs;
+    if (r % 2 == 0) {
+      for (int c = 0; c <= ncols; ++c) xs.push_back(c == 0 ? -a : c == ncols ? a : coord(-S + 2 * S * c / ncols));
+    } else {  // offset rows: half a step in, border vertices at both ends
+      xs.push_back(-a);
+      for (int c = 0; c < ncols; ++c) xs.push_back(coord(-S + 2 * S * (c + 0.5) / ncols));
+      xs.push_back(a);
+    }
+    for (double x : xs) {
+      cur.push_back(out.add_vertex(Vec3(x, y, jet(x, y).f)));
+      kcur.push_back(x);
+    }
+    if (r > 0) detail::zip_rows(prev, kprev, cur, kcur, out);
+    std::swap(prev, cur);
+    std::swap(kprev, kcur);
+  }
+  return Status::Ok();
+}
+
+ParaboloidSurface::ParaboloidSurface(double c, double radius, std::string name)
+    : HeightFieldSurface(Domain::disc, radius, std::move(name)), c_(c) {
+  NUC_ASSERT(std::isfinite(c) && radius > 0 && std::isfinite(radius));
+  const double z = c * radius * radius;
+  finish(std::min(0.0, z), std::max(0.0, z), std::sqrt(1 + 4 * c * c * radius * radius));
+}
+
+double ParaboloidSurface::exact_area() const {
+  const double a = half_width(), pi = 3.14159265358979323846;
+  if (c_ == 0) return pi * a * a;
+  return pi / (6 * c_ * c_) * (std::pow(1 + 4 * c_ * c_ * a * a, 1.5) - 1);
+}
+
+Status ParaboloidSurface::tessellate(double edge, Mesh& out) const {
+  out.clear();
+  if (!(edge > 0) || !std::isfinite(edge))
+    return error(Code::invalid_argument, "tessellate: edge_length must be a positive finite number");
+  const double a = half_width(), pi2 = 6.28318530717958647692;
+  const double S = detail::parabola_arc(c_, a);
+  const double nrings_d = std::ceil(S / (edge * std::sqrt(3.0) / 2));
+  if (nrings_d * nrings_d * 4 > 2e7) return error(Code::budget_exceeded, "tessellate: more than 20 million vertices");
+  const int nrings = std::max(1, int(nrings_d));
+  std::vector<Index> prev{out.add_vertex(Vec3(0, 0, 0))}, cur;
+  std::vector<double> kprev{0.0}, kcur;
+  for (int k = 1; k <= nrings; ++k) {
+    const double rho = k == nrings ? a : std::min(a, detail::parabola_arc_inverse(c_, S * k / nrings));
+    const int n = std::max(6, int(std::lround(pi2 * rho / edge)));
+    cur.clear(); kcur.clear();
+    for (int i = 0; i <= n; ++i) {  // the last entry repeats vertex 0 at angle 2 pi
+      if (i < n) {
+        const double t = pi2 * i / n;
+        const double x = rho * std::cos(t), y = rho * std::sin(t);
+        cur.push_back(out.add_vertex(Vec3(x, y, jet(x, y).f)));
+      } else {
+        cur.push_back(cur[0]);
+      }
+      kcur.push_back(pi2 * i / n);
+    }
+    if (k == 1) {
+      for (int i = 0; i < n; ++i) out.add_face({prev[0], cur[i], cur[i + 1]});
+    } else {  // polar (angle, radius) reverses orientation: the outer ring plays "below"
+      detail::zip_rows(cur, kcur, prev, kprev, out);
+    }
+    std::swap(prev, cur);
+    std::swap(kprev, kcur);
+  }
+  return Status::Ok();
+}
+
+// ---- MeshSurface -------------------------------------------------------------------
+
+Status MeshSurface::create(const Mesh& mesh, std::unique_ptr<MeshSurface>& out, std::string name) {
+  out.reset();
+  if (mesh.num_faces() <= 0) return error(Code::invalid_mesh, "mesh surface: the mesh has no faces");
+  const Index nv = mesh.num_vertices();
+  for (Index f = 0; f < mesh.num_faces(); ++f) {
+    if (mesh.face_size(f) < 3)
+      return error(Code::invalid_mesh, "mesh surface: face " + std::to_string(f) + " has " +
+                                           std::to_string(mesh.face_size(f)) + " corners (needs >= 3)");
+    for (Index i = 0; i < mesh.face_size(f); ++i) {
+      const Index v = mesh.face_vertex(f, i);
+      if (v < 0 || v >= nv)
+        return error(Code::invalid_mesh, "mesh surface: face " + std::to_string(f) + " refers to vertex " +
+                                             std::to_string(v) + " outside [0, " + std::to_string(nv) + ")");
+      if (!finite3(mesh.positions[v]))
+        return error(Code::invalid_mesh, "mesh surface: vertex " + std::to_string(v) + " has a non-finite coordinate");
+    }
+  }
+  std::unique_ptr<MeshSurface> s(new MeshSurface());
+  s->mesh_ = mesh;
+  s->name_ = std::move(name);
+  std::vector<std::array<Index, 3>> tris;
+  mesh.triangulate(tris, &s->tri_face_);
+  s->cumulative_area_.resize(tris.size());
+  double total = 0;
+  for (size_t t = 0; t < tris.size(); ++t) {
+    const Vec3& a = mesh.positions[tris[t][0]];
+    total += 0.5 * (mesh.positions[tris[t][1]] - a).cross(mesh.positions[tris[t][2]] - a).norm();
+    s->cumulative_area_[t] = total;
+  }
+  if (!(total > 0)) return error(Code::invalid_mesh, "mesh surface: the mesh has zero area");
+  s->area_ = total;
+  s->vnormals_ = nuc::vertex_normals(mesh);
+  s->bounds_.setEmpty();
+  for (const auto& t : tris)
+    for (Index v : t) s->bounds_.extend(mesh.positions[v]);
+  s->tree_.build(mesh.positions, tris);
+  out = std::move(s);
+  return Status::Ok();
+}
+
+SurfacePoint MeshSurface::point_on_triangle(Index tri, const Vec3& bary) const {
+  const auto& t = tree_.triangles()[tri];
+  const auto& P = tree_.points();
+  SurfacePoint sp;
+  sp.position = bary[0] * P[t[0]] + bary[1] * P[t[1]] + bary[2] * P[t[2]];
+  Vec3 n = bary[0] * vnormals_[t[0]] + bary[1] * vnormals_[t[1]] + bary[2] * vnormals_[t[2]];
+  double len = n.norm();
+  if (!(len > 1e-12)) {  // opposite vertex normals cancel (a fold): the triangle's own normal
+    n = (P[t[1]] - P[t[0]]).cross(P[t[2]] - P[t[0]]);
+    len = n.norm();
+  }
+  sp.normal = len > 0 ? Vec3(n / len) : Vec3(Vec3::UnitZ());
+  sp.face = tri_face_[tri];
+  return sp;
+}
+
+SurfacePoint MeshSurface::closest_point(const Vec3& q) const {
+  const TriangleTree::Hit h = tree_.closest(q);
+  if (h.tri == kNone) return SurfacePoint{};
+  SurfacePoint sp = point_on_triangle(h.tri, h.bary);
+  sp.position = h.point;
+  return sp;
+}
+
+void MeshSurface::sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const {
+  out.clear();
+  out.reserve(n);
+  Rng rng(seed);
+  for (size_t i = 0; i < n; ++i) {
+    const double pick = rng.uniform() * area_;
+    size_t t = size_t(std::upper_bound(cumulative_area_.begin(), cumulative_area_.end(), pick) - cumulative_area_.begin());
+    if (t >= cumulative_area_.size()) t = cumulative_area_.size() - 1;
+    const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+    out.push_back(point_on_triangle(Index(t), Vec3(1 - r1, r1 * (1 - r2), r1 * r2)));
+  }
+}
+
+Status MeshSurface::tessellate(double, Mesh& out) const {
+  out.clear();
+  out.positions = mesh_.positions;
+  for (const auto& t : tree_.triangles()) out.add_face({t[0], t[1], t[2]});
+  return Status::Ok();
+}
+
+// ---- Built-in surfaces -------------------------------------------------------------
+
+namespace detail {
+extern const int kBunnyVertices;
+extern const int kBunnyFaces;
+extern const int32_t kBunnyMinMicro[3];
+extern const int kBunnyBase64Rows;
+extern const char* const kBunnyBase64[];
+
+inline bool decode_base64(const char* const* rows, int nrows, std::vector<uint8_t>& out) {
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  out.clear();
+  uint32_t acc = 0;
+  int bits = 0;
+  for (int r = 0; r < nrows; ++r)
+    for (const char* c = rows[r]; *c; ++c) {
+      if (*c == '=') continue;
+      const int v = value(*c);
+      if (v < 0) return false;
+      acc = (acc << 6) | uint32_t(v);
+      bits += 6;
+      if (bits >= 8) {
+        bits -= 8;
+        out.push_back(uint8_t((acc >> bits) & 0xff));
+      }
+    }
+  return true;
+}
+
+// Edge-neighbour faces of a closed or open triangle mesh (kNone across a border).
+inline std::vector<std::array<Index, 3>> triangle_neighbours(const Mesh& m) {
+  std::vector<std::array<Index, 3>> nb(size_t(m.num_faces()), {kNone, kNone, kNone});
+  std::vector<std::pair<uint64_t, Index>> edges;  // (directed edge key, face*3+i)
+  edges.reserve(size_t(m.num_halfedges()));
+  auto key = [](Index a, Index b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); };
+  for (Index f = 0; f < m.num_faces(); ++f)
+    for (Index i = 0; i < 3; ++i) edges.push_back({key(m.face_vertex(f, i), m.face_vertex(f, (i + 1) % 3)), f * 3 + i});
+  std::sort(edges.begin(), edges.end());
+  for (Index f = 0; f < m.num_faces(); ++f)
+    for (Index i = 0; i < 3; ++i) {
+      const uint64_t k = key(m.face_vertex(f, (i + 1) % 3), m.face_vertex(f, i));
+      auto it = std::lower_bound(edges.begin(), edges.end(), std::make_pair(k, Index(-1)));
+      if (it != edges.end() && it->first == k) nb[f][i] = it->second / 3;
+    }
+  return nb;
+}
+
+// Edge-connected components of the faces with in[f] == want; comp[f] = id or kNone.
+inline Index face_components(const std::vector<std::array<Index, 3>>& nb, const std::vector<char>& in, char want,
+                             std::vector<Index>& comp, std::vector<Index>& sizes, std::vector<Index>& first) {
+  comp.assign(nb.size(), kNone);
+  sizes.clear();
+  first.clear();
+  std::vector<Index> stack;
+  for (Index f = 0; f < Index(nb.size()); ++f) {
+    if (in[f] != want || comp[f] != kNone) continue;
+    const Index id = Index(sizes.size());
+    sizes.push_back(0);
+    first.push_back(f);
+    comp[f] = id;
+    stack.push_back(f);
+    while (!stack.empty()) {
+      const Index g = stack.back(); stack.pop_back();
+      ++sizes[id];
+      for (Index h : nb[g])
+        if (h != kNone && in[h] == want && comp[h] == kNone) { comp[h] = id; stack.push_back(h); }
+    }
+  }
+  return Index(sizes.size());
+}
+
+inline Index largest_component(const std::vector<Index>& sizes) {
+  Index best = kNone;
+  for (Index c = 0; c < Index(sizes.size()); ++c)
+    if (best == kNone || sizes[c] > sizes[best]) best = c;  // ties: the earlier one (lower first face)
+  return best;
+}
+}  // namespace detail
+
+Mesh bunny_mesh() {
+  using namespace detail;
+  std::vector<uint8_t> blob;
+  Mesh m;
+  if (!decode_base64(kBunnyBase64, kBunnyBase64Rows, blob) ||
+      blob.size() != size_t(kBunnyVertices) * 9 + size_t(kBunnyFaces) * 6)
+    return m;  // cannot happen with the generated data; tests check the counts
+  std::vector<Vec3> raw(static_cast<size_t>(kBunnyVertices));
+  size_t o = 0;
+  for (auto& p : raw)
+    for (int k = 0; k < 3; ++k, o += 3)
+      p[k] = double(int64_t(blob[o] | (uint32_t(blob[o + 1]) << 8) | (uint32_t(blob[o + 2]) << 16)) + kBunnyMinMicro[k]) * 1e-6;
+  Eigen::AlignedBox3d box; box.setEmpty();
+  for (const auto& p : raw) box.extend(p);
+  const double scale = 0.30 / box.diagonal().norm();
+  const Vec3 centre = box.center();
+  for (const auto& p : raw) m.add_vertex((p - centre) * scale);
+  for (int f = 0; f < kBunnyFaces; ++f, o += 6)
+    m.add_face({Index(blob[o] | (blob[o + 1] << 8)), Index(blob[o + 2] | (blob[o + 3] << 8)),
+                Index(blob[o + 4] | (blob[o + 5] << 8))});
+  return m;
+}
+
+Status bunny_front_mesh(Mesh& out) {
+  using namespace detail;
+  out.clear();
+  const Mesh b = bunny_mesh();
+  const Index nf = b.num_faces();
+  if (nf != kBunnyFaces) return error(Code::internal, "bunny: embedded data failed to decode");
+  const auto nb = triangle_neighbours(b);
+  const Vec3 view(-1, 0, 0);
+  const Eigen::AlignedBox3d box = b.bounds();
+  // 2. centre: first hit of the ray along +x at (y0, z0)
+  const double y0 = box.min().y() + 0.40 * (box.max().y() - box.min().y()), z0 = box.center().z();
+  double hit_x = std::numeric_limits<double>::infinity();
+  for (Index f = 0; f < nf; ++f) {
+    const Vec3& p0 = b.positions[b.face_vertex(f, 0)];
+    const Vec3& p1 = b.positions[b.face_vertex(f, 1)];
+    const Vec3& p2 = b.positions[b.face_vertex(f, 2)];
+    auto edge = [&](const Vec3& p, const Vec3& q) {
+      return (q.y() - p.y()) * (z0 - p.z()) - (q.z() - p.z()) * (y0 - p.y());
+    };
+    const double w0 = edge(p1, p2), w1 = edge(p2, p0), w2 = edge(p0, p1);
+    if (!((w0 >= 0 && w1 >= 0 && w2 >= 0) || (w0 <= 0 && w1 <= 0 && w2 <= 0))) continue;
+    const double s = w0 + w1 + w2;
+    if (s == 0) continue;
+    hit_x = std::min(hit_x, (w0 * p0.x() + w1 * p1.x() + w2 * p2.x()) / s);
+  }
+  if (!std::isfinite(hit_x)) return error(Code::internal, "bunny front: the centre ray misses the bunny");
+  const Vec3 centre(hit_x, y0, z0);
+  // 3. candidates
+  const double cos_max = std::cos(65.0 * 3.14159265358979323846 / 180.0);
+  std::vector<char> in(size_t(nf), 0);
+  for (Index f = 0; f < nf; ++f) {
+    const Vec3 n = b.face_area_vector(f).normalized();
+    in[f] = (b.face_centroid(f) - centre).norm() <= 0.075 && n.dot(view) >= cos_max;
+  }
+  auto patch_neighbours = [&](Index f) {
+    int c = 0;
+    for (Index h : nb[f]) c += h != kNone && in[h];
+    return c;
+  };
+  // 4. smoothing
+  for (int round = 0; round < 20; ++round) {
+    std::vector<Index> drop, add;
+    for (Index f = 0; f < nf; ++f)
+      if (in[f] && patch_neighbours(f) <= 1) drop.push_back(f);
+    for (Index f : drop) in[f] = 0;
+    for (Index f = 0; f < nf; ++f)
+      if (!in[f] && patch_neighbours(f) >= 2) add.push_back(f);
+    for (Index f : add) in[f] = 1;
+    if (drop.empty() && add.empty()) break;
+  }
+  // 5. largest component
+  std::vector<Index> comp, sizes, first;
+  if (face_components(nb, in, 1, comp, sizes, first) == 0) return error(Code::internal, "bunny front: empty patch");
+  const Index keep = largest_component(sizes);
+  for (Index f = 0; f < nf; ++f) in[f] = comp[f] == keep;
+  // 6. disk-like: fill holes, then make every vertex a single fan; until stable
+  std::vector<std::vector<Index>> vertex_faces(size_t(b.num_vertices()));
+  for (Index f = 0; f < nf; ++f)
+    for (Index i = 0; i < 3; ++i) vertex_faces[b.face_vertex(f, i)].push_back(f);
+  for (int round = 0; round < 100; ++round) {
+    bool changed = false;
+    const Index nrest = face_components(nb, in, 0, comp, sizes, first);
+    const Index outer = largest_component(sizes);
+    for (Index f = 0; f < nf; ++f)
+      if (!in[f] && comp[f] != outer && nrest > 1) { in[f] = 1; changed = true; }
+    for (Index v = 0; v < b.num_vertices(); ++v) {
+      // count the runs of patch faces around v: transitions from out to in along the ring
+      const auto& ring = vertex_faces[v];
+      Index inside = 0, transitions = 0;
+      for (Index f : ring) {
+        if (!in[f]) continue;
+        ++inside;
+        // the neighbour of f across the edge entering v (v's predecessor edge in f)
+        Index i = 0;
+        while (b.face_vertex(f, i) != v) ++i;
+        const Index g = nb[f][(i + 2) % 3];
+        if (g == kNone || !in[g]) ++transitions;
+      }
+      if (inside > 0 && transitions > 1) {
+        for (Index f : ring) in[f] = 1;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  // output with compact vertex numbering (first use order)
+  std::vector<Index> remap(size_t(b.num_vertices()), kNone);
+  for (Index f = 0; f < nf; ++f) {
+    if (!in[f]) continue;
+    Index idx[3];
+    for (Index i = 0; i < 3; ++i) {
+      const Index v = b.face_vertex(f, i);
+      if (remap[v] == kNone) remap[v] = out.add_vertex(b.positions[v]);
+      idx[i] = remap[v];
+    }
+    out.add_face(idx, 3);
+  }
+  // verify the promise: one component, one boundary loop, Euler characteristic 1
+  Adjacency adj;
+  if (Status st = build_adjacency(out, adj); !st) return error(Code::internal, "bunny front: " + st.message);
+  const Topology topo = compute_topology(out, adj);
+  if (topo.components != 1 || topo.boundary_loops != 1 || topo.euler_characteristic != 1)
+    return error(Code::internal, "bunny front: the patch is not a disk (" + std::to_string(topo.components) +
+                                     " components, " + std::to_string(topo.boundary_loops) + " boundary loops)");
+  return Status::Ok();
+}
+
+const std::vector<std::string>& builtin_surface_names() {
+  static const std::vector<std::string> names{"saddle-flat", "saddle-middle", "saddle-steep", "wok", "bunny-front", "bunny"};
+  return names;
+}
+
+std::unique_ptr<Surface> make_builtin_surface(const std::string& name, Status* st) {
+  if (st) *st = Status::Ok();
+  if (name == "saddle-flat") return std::unique_ptr<Surface>(new SaddleSurface(2, 0.15, name));
+  if (name == "saddle-middle") return std::unique_ptr<Surface>(new SaddleSurface(5, 0.15, name));
+  if (name == "saddle-steep") return std::unique_ptr<Surface>(new SaddleSurface(10, 0.15, name));
+  if (name == "wok") return std::unique_ptr<Surface>(new ParaboloidSurface(4, 0.15, name));
+  if (name == "bunny-front" || name == "bunny") {
+    Mesh m;
+    Status s;
+    if (name == "bunny") m = bunny_mesh(); else s = bunny_front_mesh(m);
+    std::unique_ptr<MeshSurface> ms;
+    if (s) s = MeshSurface::create(m, ms, name);
+    if (!s) { if (st) *st = s; return nullptr; }
+    return std::unique_ptr<Surface>(ms.release());
+  }
+  std::string list;
+  for (const auto& n : builtin_surface_names()) list += (list.empty() ? "" : ", ") + n;
+  if (st) *st = error(Code::invalid_argument, "unknown built-in surface '" + name + "' (known: " + list + ")");
+  return nullptr;
+}
 
 }  // namespace nuc

@@ -43,7 +43,7 @@ build_linux() {  # build_linux TRIPLE QEMU_CPU_NAME
   step "$triple: configure and build (-O1): library, C test, unit tests"
   cmake -S . -B "$dir" -DCMAKE_SYSTEM_NAME=Linux -DCMAKE_SYSTEM_PROCESSOR="${triple%%-*}" \
         -DCMAKE_C_COMPILER="$triple-gcc" -DCMAKE_CXX_COMPILER="$triple-g++" \
-        -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DCMAKE_C_FLAGS_RELEASE=-O1 \
+        -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DCMAKE_C_FLAGS_RELEASE=-O1 -DCMAKE_CXX_FLAGS=-Wno-psabi \
         -DNANOFLANN_INCLUDE_DIR="$W/inc" -DDOCTEST_INCLUDE_DIR="$W/inc" -DNUC_BUILD_CLI=OFF \
         -DCMAKE_CROSSCOMPILING_EMULATOR="qemu-$qemu;-L;/usr/$triple" >/dev/null
   local targets="nuc_c_api_test nuc_shared"
@@ -83,7 +83,7 @@ done_step
 
 step "bare metal: arm-none-eabi-g++ nuc_c.cpp for Cortex-M7 (newlib), object size"
 M7=(-std=c++17 -mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard -Os -ffunction-sections -fdata-sections
-    -ffp-contract=off -DNUC_NO_THREADS -DNDEBUG -I. -isystem /usr/include/eigen3 -isystem "$W/inc")
+    -ffp-contract=off -Wno-psabi -DNUC_NO_THREADS -DNDEBUG -I. -isystem /usr/include/eigen3 -isystem "$W/inc")
 arm-none-eabi-g++ "${M7[@]}" -fexceptions -c nuc_c.cpp -o "$W/nuc_c_m7.o"
 echo "   with exceptions:"
 arm-none-eabi-size "$W/nuc_c_m7.o"

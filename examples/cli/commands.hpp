@@ -8,7 +8,11 @@
 
 #define NUC_CLI_COMMANDS(X)                                                        \
   X(info, "print vertices, faces, components, boundary loops, genus, problems")   \
-  X(skeleton, "coverage skeleton of a mesh -> CSV of waypoints")
+  X(skeleton, "coverage skeleton of a mesh -> CSV of waypoints")                 \
+  X(convert, "convert a mesh between OBJ, OFF, STL and PLY, optionally repaired") \
+  X(eval, "coverage metrics of a path on a surface (U, C, O, Max, Cost, L, T)") \
+  X(surface, "write a built-in benchmark surface (saddles, wok, bunny) as a mesh") \
+  X(baseline, "boustrophedon or spiral path in a surface's chart -> CSV")
 
 namespace cli {
 using Args = std::vector<std::string>;

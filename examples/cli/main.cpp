@@ -35,8 +35,20 @@ bool parse_u64(const char* cmd, const std::string& opt, const std::string& s, ui
   return true;
 }
 nuc::Status load_mesh_or_surface(const std::string& name, double edge, nuc::Mesh& out) {
-  (void)edge;
-  return nuc::read_mesh(name, out);
+  const auto& names = nuc::builtin_surface_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    nuc::Status st = nuc::read_mesh(name, out);
+    if (st.code == nuc::Code::io_error) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      st.message += " (and it is not a built-in surface: " + list + ")";
+    }
+    return st;
+  }
+  nuc::Status st;
+  std::unique_ptr<nuc::Surface> s = nuc::make_builtin_surface(name, &st);
+  if (!s) return st;
+  return s->tessellate(edge, out);
 }
 }  // namespace cli
 
