@@ -93,13 +93,22 @@ if(NUC_BUILD_TESTS)
   add_test(NAME unit COMMAND nuc_tests)
 
   # The C ABI from plain C99, strict.
-  add_executable(nuc_c_api_test tests/c_api.c)
-  set_target_properties(nuc_c_api_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
-  target_compile_options(nuc_c_api_test PRIVATE -Wall -Wextra -Werror -pedantic)
-  target_link_libraries(nuc_c_api_test PRIVATE nuc_static)
-  set_target_properties(nuc_c_api_test PROPERTIES LINKER_LANGUAGE CXX)
-  target_compile_definitions(nuc_c_api_test PRIVATE NUC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  add_test(NAME c_api COMMAND nuc_c_api_test)
+  # c_api: mesh, repair, skeleton, path; c_stages: surfaces, evaluation, baselines, remesh,
+  # fit; c_memory: peak heap per call against nuc_c.h's bounds (it replaces malloc, so not
+  # with sanitizers, and only on glibc).
+  set(NUC_C_TESTS c_api c_stages)
+  if(NOT NUC_SANITIZE AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
+    list(APPEND NUC_C_TESTS c_memory)
+  endif()
+  foreach(t ${NUC_C_TESTS})
+    add_executable(nuc_${t}_test tests/${t}.c)
+    set_target_properties(nuc_${t}_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                          LINKER_LANGUAGE CXX)
+    target_compile_options(nuc_${t}_test PRIVATE -Wall -Wextra -Werror -pedantic)
+    target_link_libraries(nuc_${t}_test PRIVATE nuc_static)
+    target_compile_definitions(nuc_${t}_test PRIVATE NUC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    add_test(NAME ${t} COMMAND nuc_${t}_test WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  endforeach()
 
   if(NUC_BUILD_CLI)
     add_test(NAME cli COMMAND ${CMAKE_COMMAND} -DNUC=$<TARGET_FILE:nuc_cli>

@@ -15,6 +15,13 @@ struct nuc_mesh {
   std::string last_error;
   std::string report;
 };
+// @@stages-struct begin
+struct nuc_surface {
+  std::shared_ptr<const nuc::Surface> surface;        // immutable once set
+  std::string name;
+  std::string last_error;
+};
+// @@stages-struct end
 struct nuc_path {
   nuc::Path path;
   std::string last_error;
@@ -434,6 +441,7 @@ void nuc_skeleton_params_default(nuc_skeleton_params* p) {
   p->struct_size = sizeof *p;
   p->strategy = NUC_STRATEGY_PAPER;
   p->start_facet = -1;
+  p->surface = NULL;
 }
 
 nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path* out) {
@@ -456,6 +464,11 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
     }
     sp.strategy = static_cast<nuc::SkeletonStrategy>(p.strategy);
     sp.start_facet = p.start_facet < 0 ? nuc::kNone : p.start_facet;
+    if (p.surface && !p.surface->surface) {
+      m->last_error = "nuc_skeleton_params.surface is an empty surface";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    sp.surface = p.surface ? p.surface->surface.get() : nullptr;
     if (p.start_facet < -1) {
       m->last_error = "start_facet " + std::to_string(p.start_facet) + " is negative (use -1 for automatic)";
       return NUC_ERROR_INVALID_ARGUMENT;
@@ -467,4 +480,342 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
   });
 }
 
+// @@stages begin
+}  // extern "C"
+
+
+namespace {
+
+// Reads a params struct of a possibly older (smaller) layout over the defaults.
+template <class P>
+bool read_params(const P* given, P& p, void (*defaults)(P*), std::string& err, const char* type) {
+  defaults(&p);
+  if (!given) return true;
+  if (given->struct_size < sizeof(uint32_t) || given->struct_size > 65536) {
+    err = std::string(type) + ".struct_size is not set (use " + type + "_default)";
+    return false;
+  }
+  std::memcpy(&p, given, std::min<size_t>(given->struct_size, sizeof p));
+  p.struct_size = sizeof p;
+  return true;
+}
+
+// Writes a result struct up to the caller's struct_size (which must be set).
+template <class R>
+bool write_result(R* out, R& r, std::string& err, const char* type) {
+  if (!out) return true;
+  if (out->struct_size < sizeof(uint32_t) || out->struct_size > 65536) {
+    err = std::string(type) + ".struct_size must be set to sizeof(" + type + ")";
+    return false;
+  }
+  r.struct_size = uint32_t(std::min<size_t>(out->struct_size, sizeof r));
+  std::memcpy(out, &r, r.struct_size);
+  return true;
+}
+
+bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
+
+void put_point(const nuc::SurfacePoint& sp, double* out6) {
+  for (int k = 0; k < 3; ++k) {
+    out6[k] = sp.position[k];
+    out6[3 + k] = sp.normal[k];
+  }
+}
+
+void set_surface(nuc_surface* s, std::shared_ptr<const nuc::Surface> surf) {
+  s->name = surf->name();
+  s->surface = std::move(surf);
+  s->last_error.clear();
+}
+
+}  // namespace
+
+extern "C" {
+
+// ---- mesh from memory -------------------------------------------------------------
+nuc_status nuc_mesh_load_memory(nuc_mesh* m, const void* data, size_t size, const char* name) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!data && size > 0) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null data with a non-zero size");
+  return guard(&m->last_error, [&] {
+    nuc::Mesh tmp;
+    nuc::Status st = nuc::read_mesh_from_memory(data, size, tmp, nuc::ReadParams{}, name ? name : "<memory>");
+    if (st.ok()) st = nuc::validate(tmp).status();
+    if (st.ok()) m->mesh = std::move(tmp);
+    return record(&m->last_error, st);
+  });
+}
+
+// ---- surfaces -----------------------------------------------------------------------
+nuc_status nuc_surface_create(nuc_surface** out) {
+  if (!out) return NUC_ERROR_NULL_POINTER;
+  *out = nullptr;
+  return guard(nullptr, [&] { *out = new nuc_surface(); return NUC_OK; });
+}
+void nuc_surface_destroy(nuc_surface* s) { delete s; }
+const char* nuc_surface_last_error(const nuc_surface* s) { return s ? s->last_error.c_str() : "null surface handle"; }
+
+size_t nuc_builtin_surface_count(void) {
+  nuc_status st = NUC_OK;
+  size_t n = 0;
+  st = guard(nullptr, [&] { n = nuc::builtin_surface_names().size(); return NUC_OK; });
+  return st == NUC_OK ? n : 0;
+}
+const char* nuc_builtin_surface_name(size_t i) {
+  const char* name = nullptr;
+  guard(nullptr, [&] {
+    const auto& names = nuc::builtin_surface_names();  // built once, never changed
+    if (i < names.size()) name = names[i].c_str();
+    return NUC_OK;
+  });
+  return name;
+}
+
+nuc_status nuc_surface_set_builtin(nuc_surface* s, const char* name) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  if (!name) return fail(s->last_error, NUC_ERROR_NULL_POINTER, "null name");
+  return guard(&s->last_error, [&] {
+    nuc::Status st;
+    std::unique_ptr<nuc::Surface> surf = nuc::make_builtin_surface(name, &st);
+    if (!surf) return record(&s->last_error, st.ok() ? nuc::error(nuc::Code::internal, "no surface") : st);
+    set_surface(s, std::shared_ptr<const nuc::Surface>(std::move(surf)));
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_set_saddle(nuc_surface* s, double k, double a) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  return guard(&s->last_error, [&] {
+    if (!std::isfinite(k) || !finite_positive(a)) {
+      s->last_error = "saddle: k must be finite and the half width a positive and finite (k = " + std::to_string(k) +
+                      ", a = " + std::to_string(a) + ")";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    set_surface(s, std::make_shared<const nuc::SaddleSurface>(k, a));
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_set_paraboloid(nuc_surface* s, double c, double a) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  return guard(&s->last_error, [&] {
+    if (!std::isfinite(c) || !finite_positive(a)) {
+      s->last_error = "paraboloid: c must be finite and the radius positive and finite (c = " + std::to_string(c) +
+                      ", radius = " + std::to_string(a) + ")";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    set_surface(s, std::make_shared<const nuc::ParaboloidSurface>(c, a));
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_set_mesh(nuc_surface* s, const nuc_mesh* m) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  if (!m) return fail(s->last_error, NUC_ERROR_NULL_POINTER, "null mesh");
+  return guard(&s->last_error, [&] {
+    std::unique_ptr<nuc::MeshSurface> ms;
+    const nuc::Status st = nuc::MeshSurface::create(m->mesh, ms);
+    if (!st.ok()) return record(&s->last_error, st);
+    set_surface(s, std::shared_ptr<const nuc::Surface>(std::move(ms)));
+    return NUC_OK;
+  });
+}
+
+const char* nuc_surface_name(const nuc_surface* s) { return s ? s->name.c_str() : ""; }
+int nuc_surface_has_chart(const nuc_surface* s) { return s && s->surface && s->surface->has_chart() ? 1 : 0; }
+
+// The queries below never write the handle: several threads may query one surface.
+nuc_status nuc_surface_area_bounds(const nuc_surface* s, double* area, double* b) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  if (!s->surface) return NUC_ERROR_INVALID_ARGUMENT;
+  return guard(nullptr, [&] {
+    if (area) *area = s->surface->area();
+    if (b) {
+      const Eigen::AlignedBox3d box = s->surface->bounds();
+      for (int k = 0; k < 3; ++k) { b[k] = box.min()[k]; b[3 + k] = box.max()[k]; }
+    }
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_closest_points(const nuc_surface* s, const double* q, size_t n, double* out, double* uv) {
+  if (!s || (n > 0 && (!q || !out))) return NUC_ERROR_NULL_POINTER;
+  if (!s->surface) return NUC_ERROR_INVALID_ARGUMENT;
+  return guard(nullptr, [&] {
+    for (size_t i = 0; i < n; ++i) {
+      const nuc::Vec3 p(q[3 * i], q[3 * i + 1], q[3 * i + 2]);
+      if (!nuc::finite3(p)) return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const nuc::SurfacePoint sp = s->surface->closest_point(nuc::Vec3(q[3 * i], q[3 * i + 1], q[3 * i + 2]));
+      put_point(sp, out + 6 * i);
+      if (uv) { uv[2 * i] = sp.uv.x(); uv[2 * i + 1] = sp.uv.y(); }
+    }
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_sample(const nuc_surface* s, size_t n, uint64_t seed, double* out) {
+  if (!s || (n > 0 && !out)) return NUC_ERROR_NULL_POINTER;
+  if (!s->surface) return NUC_ERROR_INVALID_ARGUMENT;
+  return guard(nullptr, [&] {
+    std::vector<nuc::SurfacePoint> pts;
+    s->surface->sample(n, seed, pts);
+    if (pts.size() != n) return NUC_ERROR_INTERNAL;
+    for (size_t i = 0; i < n; ++i) put_point(pts[i], out + 6 * i);
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_eval(const nuc_surface* s, const double* uv, size_t n, double* out) {
+  if (!s || (n > 0 && (!uv || !out))) return NUC_ERROR_NULL_POINTER;
+  if (!s->surface) return NUC_ERROR_INVALID_ARGUMENT;
+  if (!s->surface->has_chart()) return NUC_ERROR_UNSUPPORTED;
+  return guard(nullptr, [&] {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (size_t i = 0; i < n; ++i) {
+      const nuc::Vec2 p(uv[2 * i], uv[2 * i + 1]);
+      if (std::isfinite(p.x()) && std::isfinite(p.y()) && s->surface->chart_contains(p)) {
+        put_point(s->surface->eval(p), out + 6 * i);
+      } else {
+        for (int k = 0; k < 6; ++k) out[6 * i + k] = nan;
+      }
+    }
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_tessellate(const nuc_surface* s, double edge_length, nuc_mesh* out) {
+  if (!s || !out) return NUC_ERROR_NULL_POINTER;
+  return guard(&out->last_error, [&] {
+    if (!s->surface) { out->last_error = "empty surface"; return NUC_ERROR_INVALID_ARGUMENT; }
+    if (!finite_positive(edge_length)) {
+      out->last_error = "tessellate: edge length must be positive and finite";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::Mesh m;
+    const nuc::Status st = s->surface->tessellate(edge_length, m);
+    if (st.ok()) out->mesh = std::move(m);
+    return record(&out->last_error, st);
+  });
+}
+
+// ---- evaluation ---------------------------------------------------------------------
+void nuc_eval_params_default(nuc_eval_params* p) {
+  if (!p) return;
+  const nuc::EvalParams d;
+  std::memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->tool_radius = d.tool.radius;
+  p->tool_depth = d.tool.depth;
+  p->samples = d.samples;
+  p->seed = d.seed;
+  p->spacing = d.resample.spacing;
+  p->resampling = int32_t(d.resample.mode);
+  p->pose_normals = int32_t(d.resample.normals);
+  p->max_poses = d.resample.max_poses;
+  p->max_offset = d.max_offset;
+}
+
+nuc_status nuc_evaluate(const nuc_surface* s, nuc_path* path, const nuc_eval_params* params, nuc_eval_result* out,
+                        double* out_samples, int32_t* out_counts, size_t capacity) {
+  if (!path) return NUC_ERROR_NULL_POINTER;
+  if (!s) return fail(path->last_error, NUC_ERROR_NULL_POINTER, "null surface");
+  if (!out) return fail(path->last_error, NUC_ERROR_NULL_POINTER, "null result");
+  return guard(&path->last_error, [&] {
+    if (!s->surface) { path->last_error = "empty surface"; return NUC_ERROR_INVALID_ARGUMENT; }
+    nuc_eval_params p;
+    if (!read_params(params, p, nuc_eval_params_default, path->last_error, "nuc_eval_params"))
+      return NUC_ERROR_INVALID_ARGUMENT;
+    if (out->struct_size < sizeof(uint32_t) || out->struct_size > 65536) {
+      path->last_error = "nuc_eval_result.struct_size must be set to sizeof(nuc_eval_result)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    if (p.resampling < 0 || p.resampling > 1 || p.pose_normals < 0 || p.pose_normals > 1) {
+      path->last_error = "unknown resampling or pose_normals value";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    if ((out_samples || out_counts) && capacity < p.samples) {
+      path->last_error = "sample buffers hold " + std::to_string(capacity) + " samples, " +
+                         std::to_string(p.samples) + " are needed";
+      return NUC_ERROR_BUFFER_TOO_SMALL;
+    }
+    nuc::EvalParams ep;
+    ep.tool.radius = p.tool_radius;
+    ep.tool.depth = p.tool_depth;
+    ep.samples = size_t(p.samples);
+    ep.seed = p.seed;
+    ep.resample.spacing = p.spacing;
+    ep.resample.mode = static_cast<nuc::Resampling>(p.resampling);
+    ep.resample.normals = static_cast<nuc::PoseNormals>(p.pose_normals);
+    ep.resample.max_poses = size_t(std::min<uint64_t>(p.max_poses, std::numeric_limits<size_t>::max()));
+    ep.max_offset = p.max_offset;
+    ep.keep_samples = out_samples != nullptr;
+    nuc::EvalResult er;
+    const nuc::Status st = nuc::evaluate_coverage(*s->surface, path->path, ep, er);
+    if (!st.ok()) return record(&path->last_error, st);
+    if (out_samples)
+      for (size_t i = 0; i < er.sample_points.size() && i < capacity; ++i) put_point(er.sample_points[i], out_samples + 6 * i);
+    if (out_counts)
+      for (size_t i = 0; i < er.counts.size() && i < capacity; ++i) out_counts[i] = er.counts[i];
+    nuc_eval_result r;
+    std::memset(&r, 0, sizeof r);
+    r.uncovered = er.U; r.covered_once = er.C; r.overlapped = er.O; r.cost = er.cost;
+    r.length = er.length; r.turning = er.turning; r.max_count = er.max_count;
+    r.poses = er.poses; r.samples = er.samples; r.spacing = er.spacing;
+    write_result(out, r, path->last_error, "nuc_eval_result");
+    path->last_error.clear();
+    return NUC_OK;
+  });
+}
+
+// ---- baselines ----------------------------------------------------------------------
+void nuc_baseline_params_default(nuc_baseline_params* p) {
+  if (!p) return;
+  const nuc::BaselineParams d;
+  std::memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->kind = NUC_BASELINE_BOUSTROPHEDON;
+  p->tool_radius = d.tool.radius;
+  p->tool_depth = d.tool.depth;
+  p->count = d.count;
+  p->max_count = d.max_count;
+  p->step = d.step;
+}
+
+nuc_status nuc_baseline(const nuc_surface* s, const nuc_baseline_params* params, nuc_path* out, nuc_baseline_info* info) {
+  if (!out) return NUC_ERROR_NULL_POINTER;
+  if (!s) return fail(out->last_error, NUC_ERROR_NULL_POINTER, "null surface");
+  return guard(&out->last_error, [&] {
+    if (!s->surface) { out->last_error = "empty surface"; return NUC_ERROR_INVALID_ARGUMENT; }
+    nuc_baseline_params p;
+    if (!read_params(params, p, nuc_baseline_params_default, out->last_error, "nuc_baseline_params"))
+      return NUC_ERROR_INVALID_ARGUMENT;
+    if (info && (info->struct_size < sizeof(uint32_t) || info->struct_size > 65536)) {
+      out->last_error = "nuc_baseline_info.struct_size must be set to sizeof(nuc_baseline_info)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    if (p.kind != NUC_BASELINE_BOUSTROPHEDON && p.kind != NUC_BASELINE_SPIRAL) {
+      out->last_error = "unknown baseline kind " + std::to_string(p.kind);
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::BaselineParams bp;
+    bp.tool.radius = p.tool_radius;
+    bp.tool.depth = p.tool_depth;
+    bp.count = p.count;
+    bp.max_count = p.max_count;
+    bp.step = p.step;
+    nuc::Path path;
+    nuc::BaselineInfo bi;
+    const nuc::Status st = nuc::baseline_path(static_cast<nuc::BaselineKind>(p.kind), *s->surface, bp, path, &bi);
+    if (!st.ok()) return record(&out->last_error, st);
+    nuc_baseline_info r;
+    std::memset(&r, 0, sizeof r);
+    r.count = bi.count; r.rule_evaluations = bi.rule_evaluations; r.spacing = bi.spacing;
+    write_result(info, r, out->last_error, "nuc_baseline_info");
+    out->path = std::move(path);
+    out->last_error.clear();
+    return NUC_OK;
+  });
+}
+// @@stages end
 }  // extern "C"

@@ -208,11 +208,123 @@ typedef struct nuc_skeleton_params {
   uint32_t struct_size;
   int32_t strategy;    /* nuc_strategy */
   int32_t start_facet; /* -1 = automatic (Theorem 1) */
+  /* Surface to project the waypoints onto (position and normal); NULL = the mesh itself
+   * (vertex normals interpolated at the sub-facet centre). Only read, not kept. */
+  const nuc_surface* surface;
 } nuc_skeleton_params;
 NUC_API void nuc_skeleton_params_default(nuc_skeleton_params* params);
 /** Path through every sub-facet of the edge-subdivided mesh exactly once (one segment per
  *  connected component). Errors are reported on `mesh`. */
 NUC_API nuc_status nuc_skeleton(nuc_mesh* mesh, const nuc_skeleton_params* params, nuc_path* out_path);
+
+
+/* @@stages begin */
+/* ---- Progress and cancel ------------------------------------------------------- */
+/** Called by long operations with the stage name ("remesh", ...) and a fraction in [0, 1],
+ *  on the thread running the operation. Return non-zero to cancel: the operation then
+ *  returns NUC_ERROR_CANCELLED and leaves its outputs unchanged. To cancel from another
+ *  thread, let the callback read a flag that thread sets (an atomic). */
+typedef int (*nuc_progress_fn)(void* user, const char* stage, double fraction);
+
+/* ---- Mesh from memory ----------------------------------------------------------- */
+/** Reads a mesh file held in memory (format from the content: PLY, binary/ASCII STL, OFF,
+ *  OBJ), then validates. `name` (may be NULL) is used in messages. */
+NUC_API nuc_status nuc_mesh_load_memory(nuc_mesh* mesh, const void* data, size_t size, const char* name);
+
+/* ---- Surfaces ----------------------------------------------------------------------- */
+/** A surface: analytic (saddle, paraboloid), a mesh, or a fitted B-spline. Created empty;
+ *  one of the nuc_surface_set_* / fit / load calls gives it a shape (replacing any).
+ *  Queries (const functions below) may run on one surface from several threads at once:
+ *  they never write the handle, so they report failures by status code only. */
+
+NUC_API nuc_status nuc_surface_create(nuc_surface** out_surface);
+NUC_API void nuc_surface_destroy(nuc_surface* surface);
+NUC_API const char* nuc_surface_last_error(const nuc_surface* surface);
+
+/** Number of built-in surfaces and their names ("saddle-flat", ..., NULL past the end). */
+NUC_API size_t nuc_builtin_surface_count(void);
+NUC_API const char* nuc_builtin_surface_name(size_t index);
+/** The paper's benchmark surfaces by name (see nuc_builtin_surface_name). */
+NUC_API nuc_status nuc_surface_set_builtin(nuc_surface* surface, const char* name);
+/** z = k (x^2 - y^2) on [-a, a]^2 (paper: a = 0.15 m, k = 2, 5, 10 per m). */
+NUC_API nuc_status nuc_surface_set_saddle(nuc_surface* surface, double k, double half_width);
+/** z = c (x^2 + y^2) on the disc of radius a (the wok: c = 4 per m, a = 0.15 m). */
+NUC_API nuc_status nuc_surface_set_paraboloid(nuc_surface* surface, double c, double radius);
+/** The mesh itself as a surface (copied): any topology. */
+NUC_API nuc_status nuc_surface_set_mesh(nuc_surface* surface, const nuc_mesh* mesh);
+
+/** Name of the surface ("" when empty); valid until the surface is changed. */
+NUC_API const char* nuc_surface_name(const nuc_surface* surface);
+/** 1 if the surface has a (u, v) chart (analytic and B-spline surfaces), else 0. */
+NUC_API int nuc_surface_has_chart(const nuc_surface* surface);
+/** Area (mesh units squared) and bounds (6 doubles: min xyz, max xyz; may be NULL). */
+NUC_API nuc_status nuc_surface_area_bounds(const nuc_surface* surface, double* out_area, double* out_bounds6);
+/** Foot points of n query points (3 doubles each): out_points gets 6 doubles per point
+ *  (x, y, z, nx, ny, nz), out_uv (may be NULL) 2 per point (NaN without a chart). */
+NUC_API nuc_status nuc_surface_closest_points(const nuc_surface* surface, const double* query_xyz, size_t n,
+                                              double* out_points, double* out_uv);
+/** n area-uniform random points (6 doubles each), the same for the same seed everywhere. */
+NUC_API nuc_status nuc_surface_sample(const nuc_surface* surface, size_t n, uint64_t seed, double* out_points);
+/** Points at n chart parameters (2 doubles each) -> 6 doubles each; NUC_ERROR_UNSUPPORTED
+ *  without a chart. Parameters outside the domain give NaN rows (not an error). */
+NUC_API nuc_status nuc_surface_eval(const nuc_surface* surface, const double* uv, size_t n, double* out_points);
+/** A triangle mesh of the surface with edges of about edge_length. Errors on `out`. */
+NUC_API nuc_status nuc_surface_tessellate(const nuc_surface* surface, double edge_length, nuc_mesh* out);
+
+/* ---- Coverage evaluation (paper Sec. V-A, Table II) ---------------------------------- */
+typedef enum nuc_resampling { NUC_RESAMPLE_ARC_LENGTH = 0, NUC_RESAMPLE_PER_EDGE = 1 } nuc_resampling;
+typedef enum nuc_pose_normals { NUC_NORMALS_PATH = 0, NUC_NORMALS_SURFACE = 1 } nuc_pose_normals;
+typedef struct nuc_eval_params {
+  uint32_t struct_size;
+  double tool_radius;    /* r, m: 0.02 */
+  double tool_depth;     /* d, m: 0.01 */
+  uint64_t samples;      /* N surface samples: 10 000 */
+  uint64_t seed;         /* 1 */
+  double spacing;        /* h of the dense poses; 0 = min(r/10, L/2000) */
+  int32_t resampling;    /* nuc_resampling */
+  int32_t pose_normals;  /* nuc_pose_normals */
+  uint64_t max_poses;    /* budget: 50 000 000 */
+  double max_offset;     /* waypoints farther from the surface are an error; 0 = 5 r */
+} nuc_eval_params;
+typedef struct nuc_eval_result {
+  uint32_t struct_size;  /* set by the caller (sizeof) */
+  double uncovered, covered_once, overlapped; /* U, C, O as fractions */
+  double cost;           /* mean |n - 1| */
+  double length;         /* L, m */
+  double turning;        /* T, rad */
+  int32_t max_count;     /* Max n */
+  uint64_t poses, samples;
+  double spacing;
+} nuc_eval_result;
+NUC_API void nuc_eval_params_default(nuc_eval_params* params);
+/** Evaluates a coverage path on a surface. Optional per-sample outputs: out_samples (6
+ *  doubles each) and out_counts (n(q) each), capacity in samples (>= params->samples,
+ *  else NUC_ERROR_BUFFER_TOO_SMALL before any work). Errors on `path`. Deterministic. */
+NUC_API nuc_status nuc_evaluate(const nuc_surface* surface, nuc_path* path, const nuc_eval_params* params,
+                                nuc_eval_result* out, double* out_samples, int32_t* out_counts, size_t capacity);
+
+/* ---- Baselines: boustrophedon and spiral in the chart ------------------------------- */
+typedef enum nuc_baseline_kind { NUC_BASELINE_BOUSTROPHEDON = 0, NUC_BASELINE_SPIRAL = 1 } nuc_baseline_kind;
+typedef struct nuc_baseline_params {
+  uint32_t struct_size;
+  int32_t kind;          /* nuc_baseline_kind */
+  double tool_radius;    /* 0.02 */
+  double tool_depth;     /* 0.01 */
+  int32_t count;         /* passes or loops; 0 = the paper's rule */
+  int32_t max_count;     /* 400 */
+  double step;           /* waypoint spacing; 0 = r / 5 */
+} nuc_baseline_params;
+typedef struct nuc_baseline_info {
+  uint32_t struct_size;  /* set by the caller (sizeof) */
+  int32_t count, rule_evaluations;
+  double spacing;
+} nuc_baseline_info;
+NUC_API void nuc_baseline_params_default(nuc_baseline_params* params);
+/** A boustrophedon or spiral path in the surface's chart (NUC_ERROR_UNSUPPORTED without
+ *  one). `info` may be NULL. Errors on `out_path`. */
+NUC_API nuc_status nuc_baseline(const nuc_surface* surface, const nuc_baseline_params* params, nuc_path* out_path,
+                                nuc_baseline_info* info);
+/* @@stages end */
 
 #ifdef __cplusplus
 }

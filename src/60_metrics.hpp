@@ -237,7 +237,7 @@ class CoverageState {
 
  private:
   struct Slot { std::vector<Vec3> pos, nrm, tan; };  // poses of waypoint j's edge
-  void build_slot(Index j, const Waypoint& a, const Waypoint* b, Slot& s) const;
+  void build_slot(const Waypoint& a, const Waypoint* b, Slot& s) const;
   const Surface* surface_ = nullptr;
   EvalParams params_;
   double spacing_ = 0;
@@ -442,7 +442,7 @@ void PointGrid::build(const std::vector<Vec3>& pts, double cell) {
   Eigen::AlignedBox3d box; box.setEmpty();
   for (const Vec3& p : pts) box.extend(p);
   const Vec3 ext = box.max() - box.min();
-  if (!(cell > 0) || !std::isfinite(cell)) cell = std::max(ext.maxCoeff(), 1e-300);
+  if (!(cell > 0) || !std::isfinite(cell)) cell = ext.maxCoeff() > 0 ? ext.maxCoeff() : 1.0;
   // at most ~4 cells per point (and >= 1e5 allowed): enlarge the cell if needed
   const double cap = std::max(1e5, 4.0 * double(pts.size()));
   for (;;) {
@@ -604,8 +604,7 @@ std::string metrics_json(const EvalResult& r) {
 
 // ---- CoverageState -----------------------------------------------------------------
 
-void CoverageState::build_slot(Index j, const Waypoint& a, const Waypoint* b, Slot& s) const {
-  (void)j;
+void CoverageState::build_slot(const Waypoint& a, const Waypoint* b, Slot& s) const {
   s.pos.clear(); s.nrm.clear(); s.tan.clear();
   const Index m = b ? Index(std::max(1.0, std::ceil((b->position - a.position).norm() / spacing_))) : 1;
   s.pos.resize(size_t(m));
@@ -660,7 +659,7 @@ Status CoverageState::rebuild() {
     const Index a = path_.segment_offsets[s], b = path_.segment_offsets[s + 1];
     for (Index j = a; j < b; ++j) {
       seg_of_[j] = s;
-      build_slot(j, path_.waypoints[j], j + 1 < b ? &path_.waypoints[j + 1] : nullptr, slots_[j]);
+      build_slot(path_.waypoints[j], j + 1 < b ? &path_.waypoints[j + 1] : nullptr, slots_[j]);
     }
   }
   DensePoses d = dense_poses();
@@ -717,7 +716,7 @@ Status CoverageState::propose(Index j, const Vec3& position, const Vec3& normal,
   moved.normal = normal;
   auto wp = [&](Index i) -> const Waypoint& { return i == j ? moved : path_.waypoints[i]; };
   pslots_.resize(size_t(hi - lo + 1));
-  for (Index i = lo; i <= hi; ++i) build_slot(i, wp(i), i < last ? &wp(i + 1) : nullptr, pslots_[i - lo]);
+  for (Index i = lo; i <= hi; ++i) build_slot(wp(i), i < last ? &wp(i + 1) : nullptr, pslots_[i - lo]);
 
   // Window: up to two context poses on each side of the block, then the block.
   struct Ref { Index slot, k; };

@@ -75,6 +75,72 @@ int main(int argc, char** argv) {
         check("area", nuc_mesh_area_bounds(sub, &area, box), nuc_mesh_last_error(sub)))
       printf("subdivided: %zu faces, area %a\n", nuc_mesh_face_count(sub), area);
   }
+  /* surfaces, evaluation, baselines (and remeshing / fitting when the library has them) */
+  {
+    nuc_surface* s = NULL;
+    nuc_eval_params ep;
+    nuc_eval_result er;
+    nuc_baseline_params bp;
+    enum { NS = 2000 };
+    static double samples[6 * NS];
+    static int32_t counts[NS];
+    double counts_d[NS];
+    size_t i;
+    nuc_surface_create(&s);
+    if (check("surface", nuc_surface_set_builtin(s, "saddle-middle"), nuc_surface_last_error(s)) &&
+        check("tessellate", nuc_surface_tessellate(s, 0.12, sub), nuc_mesh_last_error(sub))) {
+      nuc_skeleton_params_default(&sp);
+      sp.surface = s;
+      if (check("skeleton", nuc_skeleton(sub, &sp, path), nuc_mesh_last_error(sub))) report_path("skeleton on saddle", path);
+      nuc_eval_params_default(&ep);
+      ep.samples = NS;
+      er.struct_size = sizeof er;
+      if (check("evaluate", nuc_evaluate(s, path, &ep, &er, samples, counts, NS), nuc_path_last_error(path))) {
+        for (i = 0; i < NS; ++i) counts_d[i] = counts[i];
+        printf("evaluate: U %a C %a O %a cost %a T %a poses %lu, samples %016llx, counts %016llx\n", er.uncovered,
+               er.covered_once, er.overlapped, er.cost, er.turning, (unsigned long)er.poses, digest(samples, 6 * NS),
+               digest(counts_d, NS));
+      }
+      nuc_baseline_params_default(&bp);
+      if (check("baseline", nuc_baseline(s, &bp, path, NULL), nuc_path_last_error(path))) {
+        report_path("boustrophedon (paper's rule)", path);
+        if (check("evaluate", nuc_evaluate(s, path, &ep, &er, NULL, NULL, 0), nuc_path_last_error(path)))
+          printf("evaluate boustrophedon: U %a cost %a T %a\n", er.uncovered, er.cost, er.turning);
+      }
+    }
+    if (check("surface", nuc_surface_set_builtin(s, "bunny-front"), nuc_surface_last_error(s)) &&
+        check("sample", nuc_surface_sample(s, NS, 5, samples), "")) {
+      static double feet[6 * NS];
+      for (i = 0; i < NS; ++i) { samples[3 * i] = samples[6 * i] + 0.01; } /* reuse as queries */
+      if (check("closest", nuc_surface_closest_points(s, samples, NS / 2, feet, NULL), ""))
+        printf("bunny-front closest points: %016llx\n", digest(feet, 6 * (NS / 2)));
+    }
+#ifdef NUC_HAS_REMESH
+    {
+      nuc_remesh_params rp;
+      nuc_remesh_params_default(&rp);
+      rp.target_edge_length = 0.02;
+      if (check("remesh", nuc_remesh(mesh, &rp, sub, NULL), nuc_mesh_last_error(mesh))) {
+        size_t nv = 0;
+        double* v;
+        nuc_mesh_get_positions(sub, NULL, 0, &nv);
+        v = (double*)malloc((nv ? nv : 1) * sizeof *v);
+        if (v && nuc_mesh_get_positions(sub, v, nv, &nv) == NUC_OK)
+          printf("remesh: %zu faces, vertices %016llx\n", nuc_mesh_face_count(sub), digest(v, nv));
+        free(v);
+      }
+    }
+#endif
+#ifdef NUC_HAS_BSPLINE
+    {
+      double q[6] = {0.02, 0.03, 0.2, -0.05, 0.04, -0.1}, feet[12];
+      if (check("fit", nuc_surface_fit_bspline(s, mesh, NULL, NULL), nuc_surface_last_error(s)) &&
+          check("closest", nuc_surface_closest_points(s, q, 2, feet, NULL), ""))
+        printf("B-spline fit of the mesh: feet %016llx\n", digest(feet, 12));
+    }
+#endif
+    nuc_surface_destroy(s);
+  }
   nuc_path_destroy(path);
   nuc_mesh_destroy(sub);
   nuc_mesh_destroy(mesh);

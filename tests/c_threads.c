@@ -6,6 +6,7 @@
 #include "nuc_c.h"
 
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,8 +16,12 @@ enum { THREADS = 4, ROUNDS = 3, N = 12 };
 typedef struct job_result {
   double* waypoints;
   size_t count;
+  double eval[4]; /* U, C, O, cost on the shared surface */
   int ok;
 } job_result;
+
+/* one surface shared by all threads: only its const queries are used */
+static nuc_surface* shared_surface = NULL;
 
 static double grid_xyz[(N + 1) * (N + 1) * 3];
 static int32_t grid_quads[N * N * 4];
@@ -39,7 +44,7 @@ static void make_grid(void) {
 /* One job: mesh from arrays (or the file), subdivide, skeleton (both strategies), and the
  * waypoints of the last one copied out. Every handle belongs to this call. */
 static job_result run_job(int variant) {
-  job_result r = {NULL, 0, 0};
+  job_result r = {NULL, 0, {0, 0, 0, 0}, 0};
   nuc_mesh* mesh = NULL;
   nuc_mesh* sub = NULL;
   nuc_path* path = NULL;
@@ -63,6 +68,20 @@ static job_result run_job(int variant) {
   /* an error on this thread's handle must leave a message on this handle only */
   if (nuc_mesh_load(sub, "/nonexistent/thread.obj") != NUC_ERROR_IO || !strstr(nuc_mesh_last_error(sub), "thread.obj"))
     goto done;
+  { /* the shared surface: tessellate into this thread's mesh, project, evaluate */
+    nuc_eval_params ep;
+    nuc_eval_result er;
+    nuc_skeleton_params_default(&sp);
+    sp.surface = shared_surface;
+    if (nuc_surface_tessellate(shared_surface, 0.03 + 0.005 * variant, sub) != NUC_OK) goto done;
+    if (nuc_skeleton(sub, &sp, path) != NUC_OK) goto done;
+    nuc_eval_params_default(&ep);
+    ep.samples = 400;
+    er.struct_size = sizeof er;
+    if (nuc_evaluate(shared_surface, path, &ep, &er, NULL, NULL, 0) != NUC_OK) goto done;
+    r.eval[0] = er.uncovered; r.eval[1] = er.covered_once; r.eval[2] = er.overlapped; r.eval[3] = er.cost;
+    if (nuc_skeleton(mesh, NULL, path) != NUC_OK) goto done;
+  }
   nuc_path_get_waypoints(path, NULL, 0, &n);
   r.waypoints = (double*)malloc((n ? n : 1) * sizeof(double));
   if (!r.waypoints || nuc_path_get_waypoints(path, r.waypoints, n, &n) != NUC_OK) goto done;
@@ -85,18 +104,68 @@ static void* worker(void* arg) {
     const int variant = (id + round) % 3;
     job_result r = run_job(variant);
     if (!r.ok || r.count != reference[variant].count ||
-        memcmp(r.waypoints, reference[variant].waypoints, r.count * sizeof(double)) != 0)
+        memcmp(r.waypoints, reference[variant].waypoints, r.count * sizeof(double)) != 0 ||
+        memcmp(r.eval, reference[variant].eval, sizeof r.eval) != 0)
       ++thread_failures[id];
     free(r.waypoints);
   }
   return NULL;
 }
 
+#ifdef NUC_HAS_REMESH
+/* cancel from another thread: the progress callback reads a flag the main thread sets */
+static atomic_int cancel_flag;
+static int remesh_result = -1, remesh_rounds = 0;
+static int read_flag(void* user, const char* stage, double fraction) {
+  (void)user; (void)stage; (void)fraction;
+  return atomic_load(&cancel_flag);
+}
+static void* remesher(void* arg) {
+  nuc_mesh* in = NULL;
+  nuc_mesh* out = NULL;
+  nuc_remesh_params rp;
+  (void)arg;
+  nuc_mesh_create(&in);
+  nuc_mesh_create(&out);
+  if (nuc_mesh_set(in, grid_xyz, (N + 1) * (N + 1), grid_quads, N * N, NULL, 4) == NUC_OK) {
+    nuc_remesh_params_default(&rp);
+    rp.target_edge_length = 0.5;
+    rp.progress = read_flag;
+    /* until the flag is seen (bounded: the main thread sets it right after starting us) */
+    for (remesh_rounds = 0; remesh_rounds < 1000; ++remesh_rounds) {
+      remesh_result = nuc_remesh(in, &rp, out, NULL);
+      if (remesh_result != NUC_OK) break;
+    }
+  }
+  nuc_mesh_destroy(out);
+  nuc_mesh_destroy(in);
+  return NULL;
+}
+#endif
+
 int main(int argc, char** argv) {
   pthread_t threads[THREADS];
   int i, failures = 0, checks = 0;
   mesh_file = argc > 1 ? argv[1] : NULL;
   make_grid();
+  if (nuc_surface_create(&shared_surface) != NUC_OK || nuc_surface_set_builtin(shared_surface, "saddle-middle") != NUC_OK) {
+    fprintf(stderr, "cannot make the shared surface\n");
+    return 1;
+  }
+#ifdef NUC_HAS_REMESH
+  {
+    pthread_t t;
+    atomic_init(&cancel_flag, 0);
+    ++checks;
+    if (pthread_create(&t, NULL, remesher, NULL) != 0) return 1;
+    atomic_store(&cancel_flag, 1);
+    pthread_join(t, NULL);
+    if (remesh_result != NUC_ERROR_CANCELLED) {
+      fprintf(stderr, "remesh was not cancelled from the other thread (status %d)\n", remesh_result);
+      ++failures;
+    }
+  }
+#endif
   for (i = 0; i < 3; ++i) {
     reference[i] = run_job(i);
     ++checks;
@@ -117,6 +186,7 @@ int main(int argc, char** argv) {
     if (thread_failures[i]) fprintf(stderr, "thread %d: %d job(s) differ from the reference\n", i, thread_failures[i]);
   }
   for (i = 0; i < 3; ++i) free(reference[i].waypoints);
+  nuc_surface_destroy(shared_surface);
   printf("%d passed, %d failed\n", checks - failures, failures);
   return failures ? 1 : 0;
 }

@@ -528,11 +528,14 @@ TEST_CASE("bspline: point-cloud fit (height field, convex-hull trim)") {
     const double x = rng.uniform(-0.1, 0.1), y = rng.uniform(-0.1, 0.1);
     pts.push_back(nuc::Vec3(x, y, 1.5 * x * x - 0.5 * y * y + 0.2 * x * y));
   }
+  // the best-fit plane is tilted, so z over it is not a polynomial: tolerance-driven
   nuc::FitParams fp;
-  fp.smoothness = 0;
+  fp.tolerance = 1e-8;
   nuc::BSplineSurface fit; nuc::FitReport rep;
   REQUIRE(nuc::fit_bspline(pts, fp, fit, &rep).ok());
-  CHECK(rep.max_distance < 1e-10);
+  CHECK(rep.met_tolerance);
+  CHECK(rep.max_distance <= 1e-8);
+  CHECK(rep.parameterisation == nuc::Parameterisation::planar);
   for (int i = 0; i < 100; ++i) CHECK(fit.chart_contains(fit.invert(pts[i]).point.uv));
 }
 

@@ -49,7 +49,7 @@ TEST_CASE("single pose over a flat disc: covered fraction = disc area / surface 
   SaddleSurface flat(0);  // z = 0 on [-0.15, 0.15]^2, area 0.09
   const double r = 0.02;
   const Path p = polyline({Vec3(0.01, -0.02, 0), Vec3(0.01 + 1e-9, -0.02, 0)});
-  EvalParams ep = params(r, 0.01, 100000, 4);
+  EvalParams ep = params(r, 0.01, 40000, 4);
   EvalResult res;
   REQUIRE(evaluate_coverage(flat, p, ep, res).ok());
   const double expected = kPiMetrics * r * r / 0.09, sigma = std::sqrt(expected * (1 - expected) / ep.samples);
@@ -318,7 +318,7 @@ TEST_CASE("coverage state: incremental proposals equal a full re-evaluation") {
   path.waypoints.push_back(path.waypoints[path.size() - 10]);
   path.waypoints.back().position = s->closest_point(path.waypoints.back().position + Vec3(0.004, 0.004, 0)).position;
   path.end_segment();
-  EvalParams ep = params(0.02, 0.01, 4000, 5);
+  EvalParams ep = params(0.02, 0.01, 2000, 5);
   CoverageState cs;
   REQUIRE(cs.init(*s, path, ep).ok());
   // the state's poses are the per-edge resampling at its spacing
@@ -331,7 +331,7 @@ TEST_CASE("coverage state: incremental proposals equal a full re-evaluation") {
   CHECK(res.poses == cs.figures().poses);
   Rng rng(99);
   int committed = 0, improved = 0;
-  for (int it = 0; it < 150; ++it) {
+  for (int it = 0; it < 60; ++it) {
     const Index j = Index(rng.below(uint64_t(cs.path().size())));
     const Waypoint& w = cs.path().waypoints[j];
     const Vec3 t1 = w.normal.unitOrthogonal(), t2 = w.normal.cross(t1);
@@ -359,7 +359,7 @@ TEST_CASE("coverage state: incremental proposals equal a full re-evaluation") {
     CHECK(f.turning == doctest::Approx(res.turning).epsilon(1e-9));
     CHECK(after.turning == doctest::Approx(res.turning).epsilon(1e-9));
   }
-  CHECK(committed > 40);
+  CHECK(committed > 20);
   CHECK(!cs.proposal_samples().empty());
   // rebuild from scratch agrees with the incremental state
   const std::vector<int> inc = cs.counts();

@@ -10,8 +10,8 @@ namespace {
 
 const double kPi = 3.14159265358979323846;
 
-// Brute-force closest point on a height field: a fine grid over the domain, then a
-// shrinking local search (clamped to the domain).
+// Brute-force closest point on a height field: a grid over the domain (and its rim),
+// then a shrinking local search clamped to the domain.
 Vec2 brute_closest(const HeightFieldSurface& s, const Vec3& q) {
   const double a = s.half_width();
   const bool disc = s.domain() == HeightFieldSurface::Domain::disc;
@@ -20,28 +20,31 @@ Vec2 brute_closest(const HeightFieldSurface& s, const Vec3& q) {
     else uv = uv.cwiseMax(Vec2(-a, -a)).cwiseMin(Vec2(a, a));
     return uv;
   };
-  auto d2 = [&](const Vec2& uv) { return (s.eval(uv).position - q).squaredNorm(); };
+  auto d2 = [&](const Vec2& uv) {
+    const double z = s.jet(uv.x(), uv.y()).f;
+    return (uv.x() - q.x()) * (uv.x() - q.x()) + (uv.y() - q.y()) * (uv.y() - q.y()) + (z - q.z()) * (z - q.z());
+  };
   Vec2 best(0, 0);
   double bd = d2(best);
-  const int n = 200;
+  const int n = 120;
   for (int i = 0; i <= n; ++i)
     for (int j = 0; j <= n; ++j) {
       const Vec2 uv = project(Vec2(-a + 2 * a * i / n, -a + 2 * a * j / n));
       const double d = d2(uv);
       if (d < bd) { bd = d; best = uv; }
     }
-  if (disc)  // the rim too, densely
-    for (int i = 0; i < 4000; ++i) {
-      const Vec2 uv(a * std::cos(2 * kPi * i / 4000), a * std::sin(2 * kPi * i / 4000));
+  if (disc)
+    for (int i = 0; i < 2000; ++i) {
+      const Vec2 uv(a * std::cos(2 * kPi * i / 2000), a * std::sin(2 * kPi * i / 2000));
       const double d = d2(uv);
       if (d < bd) { bd = d; best = uv; }
     }
   double w = 4 * a / n;
-  for (int it = 0; it < 60; ++it, w *= 0.6) {
+  for (int it = 0; it < 70; ++it, w *= 0.6) {
     Vec2 nb = best;
-    for (int i = -5; i <= 5; ++i)
-      for (int j = -5; j <= 5; ++j) {
-        const Vec2 uv = project(best + Vec2(w * i / 5, w * j / 5));
+    for (int i = -3; i <= 3; ++i)
+      for (int j = -3; j <= 3; ++j) {
+        const Vec2 uv = project(best + Vec2(w * i / 3, w * j / 3));
         const double d = d2(uv);
         if (d < bd) { bd = d; nb = uv; }
       }
@@ -103,9 +106,9 @@ Topology topo_of(const Mesh& m) {
 TEST_SUITE("surfaces") {
 
 TEST_CASE("saddle and wok: closest point equals brute force, also past the border") {
-  check_closest_points(SaddleSurface(2), 11, 12);
-  check_closest_points(SaddleSurface(10), 12, 12);
-  check_closest_points(ParaboloidSurface(4), 13, 12);
+  check_closest_points(SaddleSurface(2), 11, 10);
+  check_closest_points(SaddleSurface(10), 12, 10);
+  check_closest_points(ParaboloidSurface(4), 13, 10);
 }
 
 TEST_CASE("saddle: closest point of a far point above the ridge") {

@@ -81,19 +81,23 @@ else
 fi
 done_step
 
-step "bare metal: arm-none-eabi-g++ nuc_c.cpp for Cortex-M7 (newlib), object size"
-M7=(-std=c++17 -mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard -Os -ffunction-sections -fdata-sections
-    -ffp-contract=off -Wno-psabi -DNUC_NO_THREADS -DNDEBUG -I. -isystem /usr/include/eigen3 -isystem "$W/inc")
-arm-none-eabi-g++ "${M7[@]}" -fexceptions -c nuc_c.cpp -o "$W/nuc_c_m7.o"
-echo "   with exceptions:"
-arm-none-eabi-size "$W/nuc_c_m7.o"
-if arm-none-eabi-g++ "${M7[@]}" -fno-exceptions -fno-rtti -DNUC_NO_NANOFLANN -c nuc_c.cpp -o "$W/nuc_c_m7_noexc.o" \
-     2>"$W/noexc.log"; then
-  echo "   -fno-exceptions -fno-rtti -DNUC_NO_NANOFLANN:"
-  arm-none-eabi-size "$W/nuc_c_m7_noexc.o"
-else
-  echo "   -fno-exceptions -fno-rtti: does not compile:"; grep -m3 error "$W/noexc.log"; exit 1
-fi
+step "bare metal: arm-none-eabi-g++ nuc_c.cpp for Cortex-M7 (newlib): object and linked image sizes"
+CPU=(-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard)
+M7=(-std=c++17 "${CPU[@]}" -Os -ffunction-sections -fdata-sections -ffp-contract=off -Wno-psabi -DNUC_NO_THREADS
+    -DNDEBUG -I. -isystem /usr/include/eigen3 -isystem "$W/inc")
+arm-none-eabi-gcc -std=c99 "${CPU[@]}" -Os -Wall -Wextra -pedantic -I. -c examples/c/firmware.c -o "$W/firmware.o"
+for mode in exceptions no-exceptions; do
+  if [ $mode = exceptions ]; then flags=(-fexceptions); else flags=(-fno-exceptions -fno-rtti); fi
+  # without exceptions nuc.hpp defines NUC_NO_NANOFLANN itself (nanoflann throws)
+  if ! arm-none-eabi-g++ "${M7[@]}" "${flags[@]}" -c nuc_c.cpp -o "$W/nuc_c_m7_$mode.o" 2>"$W/$mode.log"; then
+    echo "   ${flags[*]}: nuc_c.cpp does not compile:"; grep -m5 error "$W/$mode.log"; exit 1
+  fi
+  arm-none-eabi-g++ "${CPU[@]}" "${flags[@]}" --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
+      "$W/firmware.o" "$W/nuc_c_m7_$mode.o" -o "$W/firmware_$mode.elf" 2>"$W/link_$mode.log" || {
+    cat "$W/link_$mode.log"; exit 1; }
+  echo "   ${flags[*]}: the whole C ABI as an object, and examples/c/firmware.c linked (mesh + skeleton only):"
+  arm-none-eabi-size "$W/nuc_c_m7_$mode.o" "$W/firmware_$mode.elf" | sed 's|'"$W"'/||'
+done
 done_step
 
 echo "== cross: all checks passed in $(( SECONDS - T0 )) s"

@@ -22,11 +22,11 @@ step() {  # step NAME: closes the previous step's timing line and opens a new on
 }
 done_step() { echo "   ($(( SECONDS - step_start )) s)"; }
 
-step "library, C test (build dir $build)"
+step "library, C tests (build dir $build)"
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
 fi
-targets="nuc_static nuc_shared nuc_c_api_test"
+targets="nuc_static nuc_shared nuc_c_api_test nuc_c_stages_test nuc_c_memory_test"
 grep -q '^NUC_BUILD_CLI:BOOL=ON' "$build/CMakeCache.txt" && targets="$targets nuc_cli"  # installed too
 cmake --build "$build" -j2 --target $targets
 LIBSO=$(ls "$build"/libnuc.so.[0-9]*.[0-9]* | head -1)
@@ -68,12 +68,15 @@ PKG_CONFIG_PATH="$PLIB/pkgconfig" make -s -C "$W/pc"
 "$W/pc/consumer_static"
 done_step
 
-step "C example (examples/c) against the installed library"
+step "C examples (examples/c) against the installed library"
 gcc -std=c99 -Wall -Wextra -Werror -pedantic -I"$PREFIX/include" examples/c/skeleton.c -L"$PLIB" -lnuc \
     -Wl,-rpath,"$PLIB" -o "$W/skeleton_c"
 "$W/skeleton_c"
 "$W/skeleton_c" "$SADDLE" "$W/saddle_c.csv"
 test "$(grep -vc '^[x#]' "$W/saddle_c.csv")" -eq 930
+gcc -std=c99 -Wall -Wextra -Werror -pedantic -I"$PREFIX/include" examples/c/coverage.c -L"$PLIB" -lnuc \
+    -Wl,-rpath,"$PLIB" -o "$W/coverage_c"
+"$W/coverage_c" | tee "$W/coverage_c.txt"
 done_step
 
 step "C++ drop-in example (examples/cpp, the README's lines)"
@@ -89,7 +92,7 @@ mkdir -p "$W/run" && cp "$SADDLE" "$W/run/part.stl"
 (cd "$W/run" && "$W/dropin" && test -s path.csv)
 done_step
 
-step "Python binding: tests with NumPy, without NumPy, example"
+step "Python binding: tests with NumPy, without NumPy, examples"
 export NUC_LIBRARY="$LIBSO"
 /usr/bin/python3 -c 'import numpy' 2>/dev/null || { echo "python3-numpy missing for /usr/bin/python3"; exit 1; }
 /usr/bin/python3 bindings/python/tests/test_nuc.py 2>&1 | tail -4
@@ -102,15 +105,23 @@ fi
 PYTHONPATH=bindings/python /usr/bin/python3 examples/python/skeleton.py
 PYTHONPATH=bindings/python NUC_PYTHON_NO_NUMPY=1 /usr/bin/python3 examples/python/skeleton.py "$SADDLE" "$W/saddle_py.csv"
 cmp "$W/saddle_py.csv" "$W/saddle_c.csv"  # the same library: the same bytes from C and Python
+PYTHONPATH=bindings/python /usr/bin/python3 examples/python/coverage.py >"$W/coverage_py.txt"
+cmp "$W/coverage_py.txt" "$W/coverage_c.txt"  # the same figures from Python and from C
 unset NUC_LIBRARY
 done_step
 
-step "Valgrind memcheck of the C test"
-valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible -q \
-  "$build/nuc_c_api_test"
+step "memory per call against nuc_c.h's NUC_MEMORY_BOUND_* (tests/c_memory.c)"
+(cd "$W" && "$build/nuc_c_memory_test")
 done_step
 
-step "ThreadSanitizer: tests/c_threads.c"
+step "Valgrind memcheck of the C tests"
+for t in nuc_c_api_test nuc_c_stages_test; do
+  (cd "$W" && valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible -q \
+    "$build/$t")
+done
+done_step
+
+step "ThreadSanitizer: tests/c_threads.c (own handles per thread, one shared surface, cancel across threads)"
 mkdir -p "$W/tsan"
 g++ -std=c++17 -O1 -g -fsanitize=thread -ffp-contract=off -I. -I/usr/include/eigen3 -c nuc_c.cpp -o "$W/tsan/nuc_c.o"
 gcc -std=c11 -O1 -g -fsanitize=thread -Wall -Wextra -pedantic -Werror -I. tests/c_threads.c "$W/tsan/nuc_c.o" \

@@ -25,8 +25,8 @@ import glob
 import os
 
 __all__ = ["NucError", "InvalidArgument", "InvalidMesh", "NucIOError", "ParseError", "Unsupported",
-           "Cancelled", "BudgetExceeded", "Mesh", "Path", "Topology", "version", "version_number",
-           "library_path"]
+           "Cancelled", "BudgetExceeded", "Mesh", "Path", "Topology", "Surface", "EvalResult", "evaluate",
+           "baseline", "builtin_surfaces", "version", "version_number", "library_path"]
 
 # ---- NumPy (optional) ---------------------------------------------------------------
 np = None
@@ -255,7 +255,7 @@ class _RepairParams(ctypes.Structure):
 
 
 class _SkeletonParams(ctypes.Structure):
-    _fields_ = [("struct_size", _u32), ("strategy", _i32), ("start_facet", _i32)]
+    _fields_ = [("struct_size", _u32), ("strategy", _i32), ("start_facet", _i32), ("surface", _vp)]
 
 
 class _MeshProblem(ctypes.Structure):
@@ -334,6 +334,10 @@ class _Handle(object):
 
     def _call(self, fn, *args):
         _check(fn(self._h, *args), self._error)
+
+    def _call_on(self, fn, *args):
+        """fn(*args), reporting a failure with this handle's message."""
+        _check(fn(*args), self._error)
 
 
 class Topology(object):
@@ -506,8 +510,10 @@ class Mesh(_Handle):
         return path
 
 
-def _skeleton_surface(p, surface):  # replaced below when the library has surfaces
-    raise Unsupported(5, "this library has no surfaces")
+def _skeleton_surface(p, surface):
+    if not isinstance(surface, Surface):
+        raise TypeError("surface must be a nuc.Surface")
+    p.surface = surface._h
 
 
 class Path(_Handle):
@@ -584,3 +590,359 @@ class Path(_Handle):
         """Offsets [0, ..., N]: segment s is waypoints [off[s], off[s+1])."""
         buf, n = _query(_lib.nuc_path_get_segments, _size, 1, self._h)
         return [int(buf[i]) for i in range(n)]
+
+
+# ---- later stages: surfaces, evaluation, baselines, remeshing, B-spline fitting ----------
+def _has(name):
+    return hasattr(_lib, name)
+
+
+_PROGRESS = ctypes.CFUNCTYPE(_c_int, _vp, _str, _dbl)
+
+
+class _Progress(object):
+    """Wraps a Python callable progress(stage, fraction) -> truthy to cancel. An exception
+    raised by it cancels the operation and is re-raised after the call returns."""
+
+    def __init__(self, fn):
+        self.fn, self.error = fn, None
+
+        def cb(user, stage, fraction):
+            try:
+                return 1 if self.fn(stage.decode() if stage else "", fraction) else 0
+            except BaseException as exc:  # noqa: B902 - re-raised by reraise()
+                self.error = exc
+                return 1
+        self.c = _PROGRESS(cb) if fn else _PROGRESS()
+
+    def reraise(self):
+        if self.error is not None:
+            raise self.error
+
+
+def _fill(struct, options, what):
+    """Sets fields of a ctypes params struct from keyword options (unknown names raise)."""
+    names = dict(struct._fields_)
+    for k, v in options.items():
+        if k not in names or k in ("struct_size", "progress", "progress_user", "surface"):
+            raise TypeError("unknown %s option %r" % (what, k))
+        t = names[k]
+        setattr(struct, k, float(v) if t is _dbl else int(v))
+
+
+def _as_dict(struct):
+    return dict((k, getattr(struct, k)) for k, _ in struct._fields_ if k != "struct_size")
+
+
+class EvalResult(object):
+    """The paper's Table II figures: uncovered (U), covered_once (C), overlapped (O), cost,
+    length (m), turning (rad), max_count, poses, samples, spacing; with samples=True also
+    sample_points ((N, 6) positions and normals) and counts (n(q) per sample)."""
+
+    def __init__(self, r, sample_points=None, counts=None):
+        self.__dict__.update(_as_dict(r))
+        self.sample_points, self.counts = sample_points, counts
+
+    def __repr__(self):
+        return ("EvalResult(U=%.4f, C=%.4f, O=%.4f, cost=%.4f, length=%.4f, turning=%.2f, max=%d)"
+                % (self.uncovered, self.covered_once, self.overlapped, self.cost, self.length, self.turning,
+                   self.max_count))
+
+
+if _has("nuc_surface_create"):
+    class _EvalParams(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("tool_radius", _dbl), ("tool_depth", _dbl), ("samples", ctypes.c_uint64),
+                    ("seed", ctypes.c_uint64), ("spacing", _dbl), ("resampling", _i32), ("pose_normals", _i32),
+                    ("max_poses", ctypes.c_uint64), ("max_offset", _dbl)]
+
+    class _EvalResult(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("uncovered", _dbl), ("covered_once", _dbl), ("overlapped", _dbl),
+                    ("cost", _dbl), ("length", _dbl), ("turning", _dbl), ("max_count", _i32),
+                    ("poses", ctypes.c_uint64), ("samples", ctypes.c_uint64), ("spacing", _dbl)]
+
+    class _BaselineParams(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("kind", _i32), ("tool_radius", _dbl), ("tool_depth", _dbl),
+                    ("count", _i32), ("max_count", _i32), ("step", _dbl)]
+
+    class _BaselineInfo(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("count", _i32), ("rule_evaluations", _i32), ("spacing", _dbl)]
+
+    _SURF = _vp
+    _fn("nuc_surface_create", _c_int, _P(_SURF))
+    _fn("nuc_surface_destroy", None, _SURF)
+    _fn("nuc_surface_last_error", _str, _SURF)
+    _fn("nuc_builtin_surface_count", _size)
+    _fn("nuc_builtin_surface_name", _str, _size)
+    _fn("nuc_surface_set_builtin", _c_int, _SURF, _str)
+    _fn("nuc_surface_set_saddle", _c_int, _SURF, _dbl, _dbl)
+    _fn("nuc_surface_set_paraboloid", _c_int, _SURF, _dbl, _dbl)
+    _fn("nuc_surface_set_mesh", _c_int, _SURF, _MESH)
+    _fn("nuc_surface_name", _str, _SURF)
+    _fn("nuc_surface_has_chart", _c_int, _SURF)
+    _fn("nuc_surface_area_bounds", _c_int, _SURF, _P(_dbl), _P(_dbl))
+    _fn("nuc_surface_closest_points", _c_int, _SURF, _P(_dbl), _size, _P(_dbl), _P(_dbl))
+    _fn("nuc_surface_sample", _c_int, _SURF, _size, ctypes.c_uint64, _P(_dbl))
+    _fn("nuc_surface_eval", _c_int, _SURF, _P(_dbl), _size, _P(_dbl))
+    _fn("nuc_surface_tessellate", _c_int, _SURF, _dbl, _MESH)
+    _fn("nuc_eval_params_default", None, _P(_EvalParams))
+    _fn("nuc_evaluate", _c_int, _SURF, _PATH, _P(_EvalParams), _P(_EvalResult), _P(_dbl), _P(_i32), _size)
+    _fn("nuc_baseline_params_default", None, _P(_BaselineParams))
+    _fn("nuc_baseline", _c_int, _SURF, _P(_BaselineParams), _PATH, _P(_BaselineInfo))
+    _fn("nuc_mesh_load_memory", _c_int, _MESH, _vp, _size, _str)
+
+    def builtin_surfaces():
+        """Names accepted by Surface.builtin()."""
+        return [_lib.nuc_builtin_surface_name(i).decode() for i in range(_lib.nuc_builtin_surface_count())]
+
+    def _query_status(st, what):
+        if st != OK:
+            _raise(st, what)
+
+    class Surface(_Handle):
+        """A surface: Surface.builtin(name), .saddle(k, a), .paraboloid(c, radius),
+        .from_mesh(mesh), .fit_bspline(mesh_or_points, ...), .load_bspline(file).
+        Queries (closest_points, sample, eval, area, bounds) may run from several threads."""
+        _create = _lib.nuc_surface_create
+        _destroy = _lib.nuc_surface_destroy
+        _last_error = _lib.nuc_surface_last_error
+
+        @classmethod
+        def builtin(cls, name):
+            s = cls()
+            s._call(_lib.nuc_surface_set_builtin, name.encode())
+            return s
+
+        @classmethod
+        def saddle(cls, k, half_width=0.15):
+            s = cls()
+            s._call(_lib.nuc_surface_set_saddle, float(k), float(half_width))
+            return s
+
+        @classmethod
+        def paraboloid(cls, c, radius=0.15):
+            s = cls()
+            s._call(_lib.nuc_surface_set_paraboloid, float(c), float(radius))
+            return s
+
+        @classmethod
+        def from_mesh(cls, mesh):
+            s = cls()
+            s._call(_lib.nuc_surface_set_mesh, mesh._h)
+            return s
+
+        @property
+        def name(self):
+            return _lib.nuc_surface_name(self._h).decode()
+
+        @property
+        def has_chart(self):
+            return bool(_lib.nuc_surface_has_chart(self._h))
+
+        def area(self):
+            a = _dbl()
+            _query_status(_lib.nuc_surface_area_bounds(self._h, ctypes.byref(a), None), "empty surface")
+            return a.value
+
+        def bounds(self):
+            """((min x, y, z), (max x, y, z))."""
+            b = (_dbl * 6)()
+            _query_status(_lib.nuc_surface_area_bounds(self._h, None, b), "empty surface")
+            return tuple(b[0:3]), tuple(b[3:6])
+
+        def closest_points(self, points, uv=False):
+            """Foot points of (N, 3) queries: (N, 6) positions and unit normals; with
+            uv=True also the (N, 2) chart parameters (NaN without a chart)."""
+            keep, qp, n = _flat_doubles(points, 3, "points")
+            out = (_dbl * max(1, 6 * n))()
+            uvb = (_dbl * max(1, 2 * n))() if uv else None
+            _query_status(_lib.nuc_surface_closest_points(self._h, qp, n, out, uvb),
+                          "closest_points: non-finite query or empty surface")
+            del keep
+            rows = _rows(out, n, 6)
+            return (rows, _rows(uvb, n, 2)) if uv else rows
+
+        def closest_point(self, point):
+            r = self.closest_points([point])
+            return tuple(float(x) for x in r[0])
+
+        def sample(self, n, seed=1):
+            """n area-uniform random points, (n, 6); the same for the same seed everywhere."""
+            out = (_dbl * max(1, 6 * n))()
+            _query_status(_lib.nuc_surface_sample(self._h, int(n), int(seed), out), "empty surface")
+            return _rows(out, int(n), 6)
+
+        def eval(self, uv):
+            """Points at chart parameters (N, 2) -> (N, 6); NaN rows outside the domain."""
+            keep, up, n = _flat_doubles(uv, 2, "uv")
+            out = (_dbl * max(1, 6 * n))()
+            _query_status(_lib.nuc_surface_eval(self._h, up, n, out), "eval: no chart or empty surface")
+            del keep
+            return _rows(out, n, 6)
+
+        def tessellate(self, edge_length):
+            """A triangle Mesh of the surface with edges of about edge_length."""
+            m = Mesh()
+            _check(_lib.nuc_surface_tessellate(self._h, float(edge_length), m._h), m._error)
+            return m
+
+        def __repr__(self):
+            return "Surface(%r)" % self.name
+
+    def evaluate(surface, path, tool_radius=0.02, tool_depth=0.01, samples=10000, seed=1, keep_samples=False,
+                 **options):
+        """Coverage of `path` on `surface` (paper Sec. V-A): an EvalResult. Options:
+        spacing, resampling (0 arc length, 1 per edge), pose_normals (0 path, 1 surface),
+        max_poses, max_offset."""
+        p = _EvalParams()
+        _lib.nuc_eval_params_default(ctypes.byref(p))
+        p.tool_radius, p.tool_depth, p.samples, p.seed = float(tool_radius), float(tool_depth), int(samples), int(seed)
+        _fill(p, options, "evaluate")
+        r = _EvalResult()
+        r.struct_size = ctypes.sizeof(r)
+        if keep_samples:
+            pts = (_dbl * max(1, 6 * p.samples))()
+            cnt = (_i32 * max(1, p.samples))()
+            path._call_on(_lib.nuc_evaluate, surface._h, path._h, ctypes.byref(p), ctypes.byref(r), pts, cnt,
+                          p.samples)
+            counts = (np.array(cnt[:p.samples], dtype=np.int32) if HAVE_NUMPY else list(cnt[:p.samples]))
+            return EvalResult(r, _rows(pts, p.samples, 6), counts)
+        path._call_on(_lib.nuc_evaluate, surface._h, path._h, ctypes.byref(p), ctypes.byref(r), None, None, 0)
+        return EvalResult(r)
+
+    _BASELINES = {"boustrophedon": 0, "zigzag": 0, "spiral": 1}
+
+    def baseline(surface, kind="boustrophedon", tool_radius=0.02, tool_depth=0.01, count=0, **options):
+        """A boustrophedon or spiral Path in the surface's chart (the paper's baselines);
+        count=0 applies the paper's rule. Options: max_count, step. The Path gets an
+        attribute `info` (count, rule_evaluations, spacing)."""
+        if kind not in _BASELINES:
+            raise InvalidArgument(1, "unknown baseline %r (boustrophedon, spiral)" % (kind,))
+        p = _BaselineParams()
+        _lib.nuc_baseline_params_default(ctypes.byref(p))
+        p.kind, p.tool_radius, p.tool_depth, p.count = _BASELINES[kind], float(tool_radius), float(tool_depth), int(count)
+        _fill(p, options, "baseline")
+        info = _BaselineInfo()
+        info.struct_size = ctypes.sizeof(info)
+        out = Path()
+        _check(_lib.nuc_baseline(surface._h, ctypes.byref(p), out._h, ctypes.byref(info)), out._error)
+        out.info = _as_dict(info)
+        return out
+
+    def _mesh_from_memory(cls, data, name="<memory>"):
+        """Reads a mesh file's bytes (format from the content)."""
+        m = cls()
+        buf = ctypes.create_string_buffer(bytes(data), len(data))
+        m._call(_lib.nuc_mesh_load_memory, ctypes.cast(buf, _vp), len(data), name.encode())
+        return m
+
+    Mesh.from_bytes = classmethod(_mesh_from_memory)
+
+if _has("nuc_remesh"):
+    class _RemeshParams(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("target_edge_length", _dbl), ("iterations", _i32),
+                    ("feature_angle_deg", _dbl), ("corner_angle_deg", _dbl), ("project", _i32),
+                    ("max_faces", ctypes.c_uint64), ("progress", _PROGRESS), ("progress_user", _vp)]
+
+    class _RemeshReport(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("input_faces", _i32), ("output_faces", _i32),
+                    ("output_vertices", _i32), ("feature_edges", _i32), ("boundary_edges", _i32),
+                    ("polylines", _i32), ("corners", _i32), ("patches", _i32), ("iterations", _i32),
+                    ("splits", ctypes.c_uint64), ("collapses", ctypes.c_uint64), ("flips", ctypes.c_uint64)]
+
+    class _MeshQuality(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("vertices", _i32), ("faces", _i32), ("edges", _i32),
+                    ("interior_vertices", _i32), ("target_edge_length", _dbl), ("edge_mean", _dbl),
+                    ("edge_std", _dbl), ("edge_cv", _dbl), ("edge_min", _dbl), ("edge_max", _dbl),
+                    ("in_band", _dbl), ("min_angle_deg", _dbl), ("max_angle_deg", _dbl), ("below_30", _dbl),
+                    ("valence6", _dbl), ("hausdorff_ref_to_mesh", _dbl), ("hausdorff_mesh_to_ref", _dbl),
+                    ("bbox_diagonal", _dbl)]
+
+    _fn("nuc_remesh_params_default", None, _P(_RemeshParams))
+    _fn("nuc_remesh", _c_int, _MESH, _P(_RemeshParams), _MESH, _P(_RemeshReport))
+    _fn("nuc_mesh_quality_compute", _c_int, _MESH, _dbl, _MESH, ctypes.c_uint64, _P(_MeshQuality))
+
+    def _remesh(self, target_edge_length, progress=None, **options):
+        """Isotropic remeshing (paper Step 1): a new triangle Mesh with edges of about
+        target_edge_length. Options: iterations, feature_angle_deg, corner_angle_deg,
+        project, max_faces. progress(stage, fraction) returning True cancels (raises
+        Cancelled). The new mesh gets `remesh_report` (a dict)."""
+        p = _RemeshParams()
+        _lib.nuc_remesh_params_default(ctypes.byref(p))
+        p.target_edge_length = float(target_edge_length)
+        _fill(p, options, "remesh")
+        prog = _Progress(progress)
+        p.progress = prog.c
+        rep = _RemeshReport()
+        rep.struct_size = ctypes.sizeof(rep)
+        out = Mesh()
+        st = _lib.nuc_remesh(self._h, ctypes.byref(p), out._h, ctypes.byref(rep))
+        prog.reraise()
+        _check(st, self._error)
+        out.remesh_report = _as_dict(rep)
+        return out
+
+    def _quality(self, target_edge_length=0.0, reference=None, samples=0):
+        """Edge-length, angle and valence figures (a dict); Hausdorff distances to
+        `reference` (a Mesh) relative to its bounding-box diagonal."""
+        q = _MeshQuality()
+        q.struct_size = ctypes.sizeof(q)
+        self._call(_lib.nuc_mesh_quality_compute, float(target_edge_length),
+                   reference._h if reference is not None else None, int(samples), ctypes.byref(q))
+        return _as_dict(q)
+
+    Mesh.remesh = _remesh
+    Mesh.quality = _quality
+
+if _has("nuc_surface_fit_bspline"):
+    class _FitParams(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("degree", _i32), ("control_u", _i32), ("control_v", _i32),
+                    ("tolerance", _dbl), ("smoothness", _dbl), ("max_refinements", _i32),
+                    ("max_control_points", _i32), ("parameter_corrections", _i32), ("parameterisation", _i32),
+                    ("max_projection_slope_deg", _dbl)]
+
+    class _FitReport(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("parameterisation", _i32), ("control_u", _i32), ("control_v", _i32),
+                    ("refinements", _i32), ("met_tolerance", _i32), ("num_points", ctypes.c_uint64),
+                    ("tolerance", _dbl), ("rms_distance", _dbl), ("max_distance", _dbl)]
+
+    _fn("nuc_fit_params_default", None, _P(_FitParams))
+    _fn("nuc_surface_fit_bspline", _c_int, _SURF, _MESH, _P(_FitParams), _P(_FitReport))
+    _fn("nuc_surface_fit_bspline_points", _c_int, _SURF, _P(_dbl), _size, _P(_FitParams), _P(_FitReport))
+    _fn("nuc_surface_load_bspline", _c_int, _SURF, _str)
+    _fn("nuc_surface_save_bspline", _c_int, _SURF, _str)
+    _PARAMETERISATIONS = {"automatic": 0, "planar": 1, "lscm": 2, "harmonic": 3}
+
+    def _fit_bspline(cls, data, parameterisation="automatic", **options):
+        """Fits a trimmed B-spline to a disk-like Mesh patch or to (N, 3) height-field
+        points. Options: degree, control_u, control_v, tolerance, smoothness,
+        max_refinements, max_control_points, parameter_corrections,
+        max_projection_slope_deg. The surface gets `fit_report` (a dict)."""
+        p = _FitParams()
+        _lib.nuc_fit_params_default(ctypes.byref(p))
+        if parameterisation not in _PARAMETERISATIONS:
+            raise InvalidArgument(1, "unknown parameterisation %r" % (parameterisation,))
+        p.parameterisation = _PARAMETERISATIONS[parameterisation]
+        _fill(p, options, "fit")
+        rep = _FitReport()
+        rep.struct_size = ctypes.sizeof(rep)
+        s = cls()
+        if isinstance(data, Mesh):
+            s._call(_lib.nuc_surface_fit_bspline, data._h, ctypes.byref(p), ctypes.byref(rep))
+        else:
+            keep, pp, n = _flat_doubles(data, 3, "points")
+            s._call(_lib.nuc_surface_fit_bspline_points, pp, n, ctypes.byref(p), ctypes.byref(rep))
+            del keep
+        s.fit_report = _as_dict(rep)
+        return s
+
+    def _load_bspline(cls, file):
+        s = cls()
+        s._call(_lib.nuc_surface_load_bspline, _path_arg(file))
+        return s
+
+    def _save_bspline(self, file):
+        self._call(_lib.nuc_surface_save_bspline, _path_arg(file))
+
+    Surface.fit_bspline = classmethod(_fit_bspline)
+    Surface.load_bspline = classmethod(_load_bspline)
+    Surface.save_bspline = _save_bspline

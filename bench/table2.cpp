@@ -1,0 +1,176 @@
+// bench/table2: the paper's Table II (Sec. V-A) re-measured with nuc's evaluation:
+// boustrophedon, spiral and the coverage skeleton (strategy paper, no optimisation) on the
+// flat / middle / steep saddles and the frontal bunny, r = 0.02 m, d = 0.01 m, N = 10,000
+// samples (seed 1), with the paper's published figures beside ours.
+// Run through bench/table2 (the script), which defines NUC_BENCH_HAVE_REMESH when
+// src/30_remesh.hpp exists and NUC_BENCH_HAVE_OPTIMISER when the optimiser has landed.
+#define NUC_IMPLEMENTATION
+#include "nuc.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+
+using namespace nuc;
+
+namespace {
+
+struct Row {
+  std::string surface, method, note;
+  EvalResult r;
+  bool ok = false;
+  std::string error;
+};
+
+// The paper's figures (Yang et al. 2023, Table II and text) as quoted in the issue; NaN = not quoted.
+struct Paper { double U, C, O, cost, T; };
+const double kNa = std::numeric_limits<double>::quiet_NaN();
+std::map<std::string, Paper> paper_figures() {
+  return {
+      {"saddle-flat/boustrophedon", {14.56, 80.94, 4.50, 0.192, 51}},
+      {"saddle-flat/spiral", {25.38, 72.47, kNa, 0.275, kNa}},
+      {"saddle-flat/skeleton", {kNa, 95.81, kNa, 0.042, 186}},
+      {"saddle-middle/skeleton", {kNa, 95.90, kNa, 0.041, kNa}},
+      {"saddle-steep/skeleton", {kNa, 94.52, kNa, 0.055, kNa}},
+      {"bunny-front/skeleton", {kNa, 82.69, kNa, 0.174, kNa}},
+  };
+}
+
+std::string fmt(double v, const char* f) {
+  if (std::isnan(v)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+EvalParams eval_params() {
+  EvalParams ep;  // r = 0.02, d = 0.01, N = 10000, seed 1
+  return ep;
+}
+
+// The mesh the skeleton walks: the remesher's output at edge L when available (the paper's
+// Step 1), else the surface's own tessellation at edge L (near-equilateral, arc-length
+// graded on the analytic surfaces; the bunny patch as it is).
+Status skeleton_mesh(const Surface& s, double L, Mesh& out, std::string& how) {
+#ifdef NUC_BENCH_HAVE_REMESH
+  Mesh fine;
+  if (Status st = s.tessellate(std::min(L / 4, 0.004), fine); !st) return st;
+  RemeshParams rp;
+  rp.target_edge_length = L;
+  how = "remesh";
+  return remesh(fine, rp, out);
+#else
+  how = "tessellate";
+  return s.tessellate(L, out);
+#endif
+}
+
+Row skeleton_row(const Surface& s, double L) {
+  Row row;
+  row.surface = s.name();
+  row.method = "skeleton";
+  Mesh m;
+  std::string how;
+  if (Status st = skeleton_mesh(s, L, m, how); !st) { row.error = st.message; return row; }
+  SkeletonParams sp;
+  sp.strategy = SkeletonStrategy::paper;
+  sp.surface = &s;
+  Path path;
+  if (Status st = coverage_skeleton(m, sp, path); !st) { row.error = st.message; return row; }
+  char note[128];
+  std::snprintf(note, sizeof note, "%s L = %.4g m (%.2f r), %d faces", how.c_str(), L, L / 0.02, m.num_faces());
+  row.note = note;
+  if (Status st = evaluate_coverage(s, path, eval_params(), row.r); !st) { row.error = st.message; return row; }
+  row.ok = true;
+  return row;
+}
+
+void print_row(const Row& row, const std::map<std::string, Paper>& paper) {
+  auto it = paper.find(row.surface + "/" + row.method);
+  const Paper p = it == paper.end() ? Paper{kNa, kNa, kNa, kNa, kNa} : it->second;
+  if (!row.ok) {
+    std::printf("| %s | %s | – | – | – | – | – | – | – | %s / %s / %s / %s / %s | %s |\n", row.surface.c_str(),
+                row.method.c_str(), fmt(p.U, "%.2f").c_str(), fmt(p.C, "%.2f").c_str(), fmt(p.O, "%.2f").c_str(),
+                fmt(p.cost, "%.3f").c_str(), fmt(p.T, "%.0f").c_str(), row.error.c_str());
+    return;
+  }
+  const EvalResult& r = row.r;
+  std::printf("| %s | %s | %.2f | %.2f | %.2f | %d | %.3f | %.2f | %.0f | %s / %s / %s / %s / %s | %s |\n",
+              row.surface.c_str(), row.method.c_str(), 100 * r.U, 100 * r.C, 100 * r.O, r.max_count, r.cost, r.length,
+              r.turning, fmt(p.U, "%.2f").c_str(), fmt(p.C, "%.2f").c_str(), fmt(p.O, "%.2f").c_str(),
+              fmt(p.cost, "%.3f").c_str(), fmt(p.T, "%.0f").c_str(), row.note.c_str());
+}
+
+}  // namespace
+
+int main() {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto paper = paper_figures();
+  const std::vector<std::string> names{"saddle-flat", "saddle-middle", "saddle-steep", "bunny-front"};
+  std::vector<Row> rows;
+  std::vector<std::string> sweeps;
+  for (const std::string& name : names) {
+    Status st;
+    std::unique_ptr<Surface> s = make_builtin_surface(name, &st);
+    if (!s) { std::fprintf(stderr, "%s: %s\n", name.c_str(), st.message.c_str()); return 1; }
+    // baselines in the chart
+    for (BaselineKind kind : {BaselineKind::boustrophedon, BaselineKind::spiral}) {
+      Row row;
+      row.surface = name;
+      row.method = baseline_name(kind);
+      BaselineParams bp;
+      Path path;
+      BaselineInfo info;
+      const Status bs = baseline_path(kind, *s, bp, path, &info);
+      if (!bs) {
+        row.error = bs.code == Code::unsupported ? "needs a (u, v) chart: the B-spline fit (issue) has not landed" : bs.message;
+      } else {
+        char note[96];
+        std::snprintf(note, sizeof note, "%d %s (paper's centre rule)", info.count,
+                      kind == BaselineKind::spiral ? "loops" : "passes");
+        row.note = note;
+        row.ok = evaluate_coverage(*s, path, eval_params(), row.r).ok();
+      }
+      rows.push_back(row);
+    }
+    // the skeleton at the resolution with the best Cost among a sweep (the paper chose its
+    // resolution by trial too); the sweep itself is printed below
+    Row best;
+    for (double k : {2.0, 3.0, 4.0, 5.0, 5.5, 6.0, 6.5, 7.0, 8.0}) {
+      const Row row = skeleton_row(*s, k * 0.02);
+      char line[256];
+      if (row.ok)
+        std::snprintf(line, sizeof line, "| %s | %.2f r | %.2f | %.2f | %.2f | %d | %.3f | %.2f | %.0f | %s |", name.c_str(), k,
+                      100 * row.r.U, 100 * row.r.C, 100 * row.r.O, row.r.max_count, row.r.cost, row.r.length,
+                      row.r.turning, row.note.c_str());
+      else
+        std::snprintf(line, sizeof line, "| %s | %.2f r | – | – | – | – | – | – | – | %s |", name.c_str(), k, row.error.c_str());
+      sweeps.push_back(line);
+      if (row.ok && (!best.ok || row.r.cost < best.r.cost)) best = row;
+      if (name == "bunny-front") {
+#ifndef NUC_BENCH_HAVE_REMESH
+        break;  // without the remesher the bunny patch has one resolution: its own
+#endif
+      }
+    }
+    if (!best.ok) { best.surface = name; best.method = "skeleton"; best.error = "no resolution worked"; }
+    rows.push_back(best);
+#ifdef NUC_BENCH_HAVE_OPTIMISER
+    // >>> the optimised skeleton (issue 6) goes here: optimise `best`'s path, evaluate with
+    // >>> eval_params(), push a row with method "nuc (optimised)".
+#endif
+  }
+
+  std::printf("## Table II, re-measured (r = 0.02 m, d = 0.01 m, N = 10,000 samples, seed 1)\n\n");
+  std::printf("| surface | method | U %% | C %% | O %% | Max | Cost | L m | T rad | paper U / C / O / Cost / T | notes |\n");
+  std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
+  for (const Row& r : rows) print_row(r, paper);
+  std::printf("\nPaper figures as quoted in the issue (– = not quoted); the paper's skeleton rows are its\n"
+              "full method (skeleton + optimisation), ours is the plain skeleton (strategy paper).\n"
+              "Sampling error of a rate p with N = 10,000: sqrt(p (1 - p) / N), about 0.4 points at p = 0.8.\n");
+  std::printf("\n## Skeleton resolution sweep (edge L in units of r)\n\n");
+  std::printf("| surface | L | U %% | C %% | O %% | Max | Cost | L m | T rad | mesh |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+  for (const std::string& l : sweeps) std::printf("%s\n", l.c_str());
+  std::printf("\ntotal %.1f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return 0;
+}

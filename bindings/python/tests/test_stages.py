@@ -1,0 +1,209 @@
+"""Surfaces, evaluation, baselines, remeshing and B-spline fitting from Python (run by
+test_nuc.py, which collects every test_*.py here). Properties are checked against the
+surfaces' own equations."""
+import math
+import os
+import tempfile
+import threading
+import unittest
+
+import nuc
+from test_nuc import SADDLE_STL, as_list
+
+HAVE_SURFACES = hasattr(nuc, "Surface")
+
+
+def on_saddle(k, row, tol=1e-9):
+    x, y, z, nx, ny, nz = (float(v) for v in row)
+    g = (-2 * k * x, 2 * k * y, 1.0)
+    ln = math.sqrt(sum(c * c for c in g))
+    return (abs(z - k * (x * x - y * y)) <= tol and abs(nx - g[0] / ln) < 1e-6 and abs(ny - g[1] / ln) < 1e-6
+            and abs(nz - g[2] / ln) < 1e-6)
+
+
+@unittest.skipUnless(HAVE_SURFACES, "library without surfaces")
+class SurfaceTests(unittest.TestCase):
+    def test_builtin_names_and_errors(self):
+        names = nuc.builtin_surfaces()
+        self.assertIn("saddle-middle", names)
+        self.assertIn("wok", names)
+        with self.assertRaises(nuc.InvalidArgument) as cm:
+            nuc.Surface.builtin("teapot")
+        self.assertIn("saddle-middle", str(cm.exception))  # the message lists the names
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.Surface.saddle(float("nan"))
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.Surface.paraboloid(4, radius=0)
+
+    def test_saddle_queries(self):
+        s = nuc.Surface.saddle(5, 0.15)
+        self.assertTrue(s.has_chart)
+        lo, hi = s.bounds()
+        self.assertAlmostEqual(lo[2], -5 * 0.0225)
+        self.assertAlmostEqual(hi[2], 5 * 0.0225)
+        # foot points of surface points moved 1 cm along the normal are those points
+        qs, want = [], []
+        for x, y in ((0.05, 0.02), (-0.1, 0.12), (0.0, 0.0)):
+            g = (-10 * x, 10 * y, 1.0)
+            ln = math.sqrt(sum(c * c for c in g))
+            qs.append((x + 0.01 * g[0] / ln, y + 0.01 * g[1] / ln, 5 * (x * x - y * y) + 0.01 * g[2] / ln))
+            want.append((x, y))
+        feet, uv = s.closest_points(qs, uv=True)
+        for row, (x, y), w in zip(as_list(feet), want, as_list(uv)):
+            self.assertTrue(on_saddle(5, row))
+            self.assertAlmostEqual(row[0], x, places=9)
+            self.assertAlmostEqual(row[1], y, places=9)
+            self.assertAlmostEqual(w[0], row[0], places=12)
+        self.assertTrue(on_saddle(5, s.closest_point((0.03, -0.04, 1.0))))
+        pts = as_list(s.eval([(0.0, 0.0), (0.1, -0.05), (0.3, 0.0)]))
+        self.assertEqual(pts[0][:3], (0.0, 0.0, 0.0))
+        self.assertTrue(on_saddle(5, pts[1], 1e-12))
+        self.assertTrue(all(math.isnan(v) for v in pts[2]))
+
+    def test_samples_are_on_the_surface_and_reproducible(self):
+        s = nuc.Surface.saddle(5)
+        a, b, c = as_list(s.sample(500, seed=3)), as_list(s.sample(500, seed=3)), as_list(s.sample(500, seed=4))
+        self.assertEqual(a, b)
+        self.assertNotEqual(a, c)
+        self.assertTrue(all(on_saddle(5, r, 1e-12) for r in a))
+
+    def test_paraboloid_area_closed_form(self):
+        s = nuc.Surface.paraboloid(4, 0.15)
+        c, a = 4.0, 0.15
+        self.assertAlmostEqual(s.area(), math.pi / (6 * c * c) * ((1 + 4 * c * c * a * a) ** 1.5 - 1), places=9)
+
+    def test_mesh_surface_and_tessellate(self):
+        s = nuc.Surface.builtin("saddle-middle")
+        m = s.tessellate(0.02)
+        self.assertGreater(m.face_count, 100)
+        ms = nuc.Surface.from_mesh(m)
+        self.assertFalse(ms.has_chart)
+        self.assertAlmostEqual(ms.area(), m.area_bounds()[0], places=12)
+        with self.assertRaises(nuc.Unsupported):
+            ms.eval([(0.0, 0.0)])
+        with self.assertRaises(nuc.InvalidArgument):
+            s.tessellate(-1)
+
+    def test_queries_from_several_threads(self):
+        s = nuc.Surface.builtin("saddle-steep")
+        ref = as_list(s.sample(300, seed=9))
+        out, errors = [None] * 4, []
+
+        def work(i):
+            try:
+                out[i] = as_list(s.closest_points([r[:3] for r in ref]))
+            except Exception as exc:  # pragma: no cover
+                errors.append(exc)
+        threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        self.assertEqual(errors, [])
+        for o in out:
+            self.assertEqual(o, out[0])
+
+
+@unittest.skipUnless(HAVE_SURFACES, "library without surfaces")
+class EvaluationTests(unittest.TestCase):
+    def setUp(self):
+        self.s = nuc.Surface.builtin("saddle-middle")
+        self.mesh = self.s.tessellate(0.02)
+        self.path = self.mesh.skeleton(surface=self.s)
+
+    def test_skeleton_on_the_surface(self):
+        self.assertTrue(all(on_saddle(5, r) for r in as_list(self.path.waypoints)))
+
+    def test_rates_and_counts_agree(self):
+        r = nuc.evaluate(self.s, self.path, samples=2000, keep_samples=True)
+        self.assertAlmostEqual(r.uncovered + r.covered_once + r.overlapped, 1.0, places=12)
+        counts = [int(c) for c in r.counts]
+        self.assertEqual(len(counts), 2000)
+        self.assertAlmostEqual(r.uncovered, counts.count(0) / 2000.0, places=12)
+        self.assertAlmostEqual(r.covered_once, counts.count(1) / 2000.0, places=12)
+        self.assertEqual(r.max_count, max(counts))
+        self.assertAlmostEqual(r.length, self.path.length(), places=9)
+        self.assertTrue(all(on_saddle(5, p, 1e-12) for p in as_list(r.sample_points)))
+        again = nuc.evaluate(self.s, self.path, samples=2000)
+        self.assertEqual((again.uncovered, again.cost, again.turning), (r.uncovered, r.cost, r.turning))
+
+    def test_bad_arguments(self):
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.evaluate(self.s, self.path, tool_radius=-1)
+        with self.assertRaises(TypeError):
+            nuc.evaluate(self.s, self.path, no_such_option=3)
+        far = nuc.Path([(0, 0, 1, 0, 0, 1), (0.1, 0, 1, 0, 0, 1)])
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.evaluate(self.s, far)
+
+    def test_baselines(self):
+        b = nuc.baseline(self.s, "boustrophedon", count=8)
+        self.assertEqual(b.info["count"], 8)
+        self.assertTrue(all(on_saddle(5, r) for r in as_list(b.waypoints)))
+        sp = nuc.baseline(self.s, "spiral", count=6)
+        self.assertGreater(len(sp), 0)
+        with self.assertRaises(nuc.Unsupported):
+            nuc.baseline(nuc.Surface.from_mesh(self.mesh))
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.baseline(self.s, "zigzag-spiral")
+
+    def test_mesh_from_bytes(self):
+        m = nuc.Mesh.from_bytes(b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", "quad.obj")
+        self.assertEqual((m.vertex_count, m.face_count), (4, 1))
+        with self.assertRaises(nuc.NucError) as cm:
+            nuc.Mesh.from_bytes(b"v 0 0 0\nf 1 2 3\n", "bad.obj")
+        self.assertIn("bad.obj", str(cm.exception))
+
+
+@unittest.skipUnless(hasattr(nuc.Mesh, "remesh"), "library without remeshing")
+class RemeshTests(unittest.TestCase):
+    def test_remesh_quality_progress_cancel(self):
+        if not os.path.exists(SADDLE_STL):
+            self.skipTest("shared/data not present")
+        m = nuc.Mesh.load(SADDLE_STL)
+        seen = []
+        r = m.remesh(0.03, progress=lambda stage, f: seen.append((stage, f)) and False)
+        self.assertTrue(seen and all(st == "remesh" for st, _ in seen))
+        self.assertEqual([f for _, f in seen], sorted(f for _, f in seen))
+        self.assertEqual(r.remesh_report["output_faces"], r.face_count)
+        q = r.quality(0.03, reference=m, samples=2000)
+        self.assertGreater(q["in_band"], 0.5)
+        self.assertLess(q["hausdorff_mesh_to_ref"], 0.05)
+        with self.assertRaises(nuc.Cancelled):
+            m.remesh(0.02, progress=lambda stage, f: True)
+
+        def boom(stage, f):
+            raise KeyError("from the callback")
+        with self.assertRaises(KeyError):  # the callback's exception cancels and is re-raised
+            m.remesh(0.02, progress=boom)
+        with self.assertRaises(nuc.InvalidArgument):
+            m.remesh(0)
+        with self.assertRaises(nuc.BudgetExceeded):
+            m.remesh(1e-6)
+
+
+@unittest.skipUnless(HAVE_SURFACES and hasattr(nuc.Surface, "fit_bspline"), "library without B-spline fitting")
+class BSplineTests(unittest.TestCase):
+    def test_fit_save_load(self):
+        s = nuc.Surface.saddle(5)
+        patch = s.tessellate(0.01)
+        fit = nuc.Surface.fit_bspline(patch)
+        self.assertTrue(fit.fit_report["met_tolerance"])
+        self.assertTrue(fit.has_chart)
+        q = [(0.02, 0.03, 0.2), (-0.05, 0.04, -0.1)]
+        feet = as_list(fit.closest_points(q))
+        for r in feet:
+            self.assertLess(abs(r[2] - 5 * (r[0] ** 2 - r[1] ** 2)), 2 * fit.fit_report["tolerance"])
+        with tempfile.TemporaryDirectory() as d:
+            name = os.path.join(d, "fit.bspline")
+            fit.save_bspline(name)
+            back = nuc.Surface.load_bspline(name)
+            self.assertEqual(as_list(back.closest_points(q)), feet)  # bit-exact round trip
+        with self.assertRaises(nuc.Unsupported):
+            s.save_bspline("/tmp/never.bspline")
+        pts = [(x / 10.0 - 0.1, y / 10.0 - 0.1, 2 * ((x / 10.0 - 0.1) ** 2 - (y / 10.0 - 0.1) ** 2))
+               for x in range(3) for y in range(3)]
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.Surface.fit_bspline(pts[:3])
+        with self.assertRaises(nuc.Unsupported):
+            nuc.Surface.fit_bspline(nuc.Surface.builtin("bunny").tessellate(0.01))

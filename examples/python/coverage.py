@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""The coverage pipeline from Python on a built-in surface (or a mesh file): tessellate,
+skeleton projected onto the surface, coverage evaluation, and the boustrophedon baseline.
+
+    NUC_LIBRARY=build/libnuc.so PYTHONPATH=bindings/python python3 examples/python/coverage.py [saddle-middle|mesh.stl] [r]
+"""
+import os
+import sys
+
+import nuc
+
+
+def show(name, r):
+    print("%-14s U %5.1f%%  C %5.1f%%  O %5.1f%%  cost %.3f  length %.3f m  turning %.1f rad  max %d"
+          % (name, 100 * r.uncovered, 100 * r.covered_once, 100 * r.overlapped, r.cost, r.length, r.turning,
+             r.max_count))
+
+
+def main(argv):
+    what = argv[1] if len(argv) > 1 else "saddle-middle"
+    radius = float(argv[2]) if len(argv) > 2 else 0.02
+    if os.path.exists(what):
+        mesh = nuc.Mesh.load(what)
+        surface = nuc.Surface.from_mesh(mesh)
+    else:
+        surface = nuc.Surface.builtin(what)
+        mesh = surface.tessellate(6 * radius)  # sub-facet centres ~L/3 apart: passes ~2 r apart
+    path = mesh.skeleton(surface=surface)
+    print("%s: %d facets -> %d waypoints" % (surface.name, mesh.face_count, len(path)))
+    show("skeleton", nuc.evaluate(surface, path, tool_radius=radius))
+    if surface.has_chart:
+        zigzag = nuc.baseline(surface, "boustrophedon", tool_radius=radius)
+        show("boustrophedon", nuc.evaluate(surface, zigzag, tool_radius=radius))
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main(sys.argv))
+    except nuc.NucError as e:
+        print("coverage:", e, file=sys.stderr)
+        sys.exit(1)
