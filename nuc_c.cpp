@@ -10,6 +10,16 @@
 static_assert(NUC_VERSION_NUMBER == (NUC_VERSION_MAJOR * 10000 + NUC_VERSION_MINOR * 100 + NUC_VERSION_PATCH),
               "nuc.hpp and nuc_c.h disagree on the version");
 
+// The C enums mirror the C++ ones value for value (both are fixed forever).
+static_assert(int(nuc::Code::budget_exceeded) == NUC_ERROR_BUDGET_EXCEEDED && int(nuc::Code::internal) == NUC_ERROR_INTERNAL &&
+                  int(nuc::Code::cancelled) == NUC_ERROR_CANCELLED && int(nuc::Code::invalid_mesh) == NUC_ERROR_INVALID_MESH,
+              "nuc::Code and nuc_status disagree");
+static_assert(int(nuc::ProblemKind::too_large) == NUC_PROBLEM_TOO_LARGE &&
+                  int(nuc::ProblemKind::inconsistent_orientation) == NUC_PROBLEM_INCONSISTENT_ORIENTATION &&
+                  int(nuc::ProblemKind::bad_index) == NUC_PROBLEM_BAD_INDEX,
+              "nuc::ProblemKind and nuc_problem_kind disagree");
+static_assert(int(nuc::SkeletonStrategy::breadth_first) == NUC_STRATEGY_BREADTH_FIRST, "strategy values disagree");
+
 struct nuc_mesh {
   nuc::Mesh mesh;
   std::string last_error;
@@ -483,6 +493,10 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
 // @@stages begin
 }  // extern "C"
 
+
+static_assert(int(nuc::Resampling::per_edge) == NUC_RESAMPLE_PER_EDGE && int(nuc::PoseNormals::surface) == NUC_NORMALS_SURFACE &&
+                  int(nuc::BaselineKind::spiral) == NUC_BASELINE_SPIRAL,
+              "C and C++ enums disagree");
 
 namespace {
 

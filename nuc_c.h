@@ -14,7 +14,11 @@
  *  - Units: whatever the mesh uses (metres for the built-in surfaces); angles in radians
  *    unless a name says _deg.
  *  - Thread safety: no global mutable state. Distinct handles may be used from distinct
- *    threads at once; one handle must not be used from two threads at once.
+ *    threads at once; one handle must not be used from two threads at once, except that a
+ *    surface's query functions (marked so below) and the calls that only read a surface
+ *    (skeleton, evaluate, baseline, optimise) may share one surface across threads.
+ *    Progress callbacks run on the calling thread; to cancel from another thread, have
+ *    the callback read an atomic flag. Checked under ThreadSanitizer (tests/c_threads.c).
  *  - No exception ever crosses this boundary; nothing is printed.
  *  - Memory: every allocation goes through the C++ global operator new / malloc (the
  *    library holds no allocator of its own, and its containers are std:: ones, so a
@@ -23,6 +27,22 @@
  *    program, as tests/c_memory.c does to count. What a call may need is bounded: see
  *    the NUC_MEMORY_BOUND_* macros below (checked by tests/c_memory.c). Every byte a call
  *    allocates is released before it returns, except what the output handle keeps.
+ *  - Firmware: nuc_c.cpp builds with arm-none-eabi-g++ and newlib (tools/cross.sh reports
+ *    the sizes), with -fexceptions or with -fno-exceptions -fno-rtti. Without exceptions
+ *    nuc.hpp defines NUC_NO_NANOFLANN (nanoflann throws and cannot be compiled so) and uses
+ *    its own exact kd-tree; allocation failure then aborts (libstdc++'s rule) instead of
+ *    returning NUC_ERROR_OUT_OF_MEMORY. Define NUC_NO_THREADS where there is no <thread>.
+ *    The core needs from the C++ library: containers (vector, string, array, map,
+ *    unordered_map), memory (unique_ptr, shared_ptr), functional (std::function), algorithm,
+ *    cmath, charconv (from_chars), cstdio (snprintf; fopen/fread/fwrite only in the file
+ *    calls), chrono (steady_clock, only for the optimiser's optional time budget). No
+ *    iostreams, no RTTI (dynamic_cast/typeid), no threads, no global mutable state.
+ *  - Determinism: the same inputs and seeds give bit-identical results on x86-64 and
+ *    aarch64 (tools/cross.sh compares them) when nuc is built with -ffp-contract=off (the
+ *    CMake build does; g++ fuses a*b+c into FMA on aarch64 otherwise). 32-bit ARM
+ *    (armhf) differs in the last bit of some normals: Eigen adds the three squares of a
+ *    norm as (x+y)+z with SIMD packets (SSE2, NEON64) but as x+(y+z) without (ARMv7 has no
+ *    double SIMD); coverage counts agree.
  */
 #ifndef NUC_C_H_INCLUDED
 #define NUC_C_H_INCLUDED
@@ -95,7 +115,7 @@ NUC_API const char* nuc_mesh_last_error(const nuc_mesh* mesh);
 /** Replaces the mesh content with copies of the arrays: xyz holds 3*num_vertices doubles;
  *  indices holds the corners of num_faces faces, each of face_sizes[f] corners, or of
  *  fixed_face_size corners when face_sizes is NULL (3 = triangles). The data is
- *  validated (see nuc_mesh_validate) and rejected with NUC_ERROR_INVALID_MESH if invalid,
+ *  validated (see nuc_mesh_validate_arrays) and rejected with NUC_ERROR_INVALID_MESH if invalid,
  *  leaving the mesh unchanged. */
 NUC_API nuc_status nuc_mesh_set(nuc_mesh* mesh, const double* xyz, size_t num_vertices, const int32_t* indices,
                                 size_t num_faces, const int32_t* face_sizes, int32_t fixed_face_size);
@@ -216,6 +236,8 @@ NUC_API void nuc_skeleton_params_default(nuc_skeleton_params* params);
 /** Path through every sub-facet of the edge-subdivided mesh exactly once (one segment per
  *  connected component). Errors are reported on `mesh`. */
 NUC_API nuc_status nuc_skeleton(nuc_mesh* mesh, const nuc_skeleton_params* params, nuc_path* out_path);
+
+
 
 
 /* @@stages begin */

@@ -362,6 +362,81 @@ static void test_bspline(void) {
 
 #endif
 
+#ifdef NUC_HAS_OPTIMISE
+static int cancel_optimise(void* user, const char* stage, double fraction) {
+  int* calls = (int*)user;
+  (void)fraction;
+  ++*calls;
+  return stage && strcmp(stage, "optimise") == 0;
+}
+
+static void test_optimise(void) {
+  nuc_surface* s = NULL;
+  nuc_mesh* mesh = NULL;
+  nuc_path* path = NULL;
+  nuc_path* opt = NULL;
+  nuc_path* again = NULL;
+  nuc_optimise_params op;
+  nuc_optimise_report rep;
+  nuc_eval_params ep;
+  nuc_eval_result before, after;
+  size_t n1 = 0, n2 = 0, i;
+  double *w1, *w2;
+  int calls = 0;
+  CHECK(nuc_surface_create(&s) == NUC_OK);
+  CHECK(nuc_mesh_create(&mesh) == NUC_OK);
+  CHECK(nuc_path_create(&path) == NUC_OK);
+  CHECK(nuc_path_create(&opt) == NUC_OK);
+  CHECK(nuc_path_create(&again) == NUC_OK);
+  CHECK(nuc_surface_set_builtin(s, "saddle-middle") == NUC_OK);
+  CHECK(nuc_surface_tessellate(s, 0.09, mesh) == NUC_OK);
+  CHECK(nuc_skeleton(mesh, NULL, path) == NUC_OK);
+  nuc_eval_params_default(&ep);
+  ep.samples = 4000;
+  ep.seed = 99; /* not the optimiser's samples */
+  before.struct_size = after.struct_size = sizeof before;
+  CHECK(nuc_evaluate(s, path, &ep, &before, NULL, NULL, 0) == NUC_OK);
+  nuc_optimise_params_default(&op);
+  op.iterations = 20000;
+  op.samples = 4000;
+  rep.struct_size = sizeof rep;
+  CHECK(nuc_optimise(s, path, &op, opt, &rep) == NUC_OK);
+  CHECK(rep.proposals == 20000 && rep.accepted > 0 && rep.cost_after <= rep.cost_before);
+  CHECK(rep.waypoints_after == (int32_t)nuc_path_waypoint_count(opt));
+  CHECK(nuc_evaluate(s, opt, &ep, &after, NULL, NULL, 0) == NUC_OK);
+  CHECK(after.cost < before.cost); /* on independent samples too */
+  /* the same seed and budget: the same path, bit for bit */
+  CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_OK);
+  nuc_path_get_waypoints(opt, NULL, 0, &n1);
+  nuc_path_get_waypoints(again, NULL, 0, &n2);
+  CHECK(n1 == n2 && n1 > 0);
+  w1 = (double*)malloc((n1 ? n1 : 1) * sizeof *w1);
+  w2 = (double*)malloc((n2 ? n2 : 1) * sizeof *w2);
+  CHECK(nuc_path_get_waypoints(opt, w1, n1, &n1) == NUC_OK && nuc_path_get_waypoints(again, w2, n2, &n2) == NUC_OK);
+  CHECK(n1 == n2 && memcmp(w1, w2, n1 * sizeof *w1) == 0);
+  for (i = 0; i < n1 / 6; ++i) CHECK(on_saddle(5, 0.15, w1 + 6 * i, 1e-9)); /* moves stay on the surface */
+  free(w1);
+  free(w2);
+  /* cancelled at the first progress call: the path so far is handed back */
+  op.progress = cancel_optimise;
+  op.progress_user = &calls;
+  op.progress_every = 100;
+  CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_CANCELLED);
+  CHECK(calls >= 1 && nuc_path_waypoint_count(again) > 0);
+  op.progress = NULL;
+  op.tool_radius = 0;
+  CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strlen(nuc_path_last_error(path)) > 0);
+  op.struct_size = 0;
+  CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  nuc_path_destroy(again);
+  nuc_path_destroy(opt);
+  nuc_path_destroy(path);
+  nuc_mesh_destroy(mesh);
+  nuc_surface_destroy(s);
+}
+#endif
+
 static void test_memory_load(void) {
   const char obj[] = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
   nuc_mesh* m = NULL;
@@ -383,6 +458,9 @@ int main(void) {
 #endif
 #ifdef NUC_HAS_BSPLINE
   test_bspline();
+#endif
+#ifdef NUC_HAS_OPTIMISE
+  test_optimise();
 #endif
   test_memory_load();
   printf("%d passed, %d failed\n", checks - failures, failures);

@@ -80,6 +80,30 @@ static job_result run_job(int variant) {
     er.struct_size = sizeof er;
     if (nuc_evaluate(shared_surface, path, &ep, &er, NULL, NULL, 0) != NUC_OK) goto done;
     r.eval[0] = er.uncovered; r.eval[1] = er.covered_once; r.eval[2] = er.overlapped; r.eval[3] = er.cost;
+#ifdef NUC_HAS_BSPLINE
+    { /* a B-spline fit of this thread's tessellation (Eigen's solvers run in every thread) */
+      nuc_surface* fit = NULL;
+      nuc_fit_report fr;
+      fr.struct_size = sizeof fr;
+      if (nuc_surface_create(&fit) != NUC_OK) goto done;
+      if (nuc_surface_fit_bspline(fit, sub, NULL, &fr) != NUC_OK) { nuc_surface_destroy(fit); goto done; }
+      r.eval[2] += fr.rms_distance;
+      nuc_surface_destroy(fit);
+    }
+#endif
+#ifdef NUC_HAS_OPTIMISE
+    { /* a short optimisation on the shared surface: deterministic, so equal everywhere */
+      nuc_optimise_params op;
+      nuc_optimise_report rep;
+      nuc_optimise_params_default(&op);
+      op.iterations = 300;
+      op.samples = 300;
+      op.relax_iterations = 2;
+      rep.struct_size = sizeof rep;
+      if (nuc_optimise(shared_surface, path, &op, path, &rep) != NUC_OK) goto done;
+      r.eval[3] += rep.cost_after;
+    }
+#endif
     if (nuc_skeleton(mesh, NULL, path) != NUC_OK) goto done;
   }
   nuc_path_get_waypoints(path, NULL, 0, &n);

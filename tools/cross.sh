@@ -40,13 +40,13 @@ done_step
 
 build_linux() {  # build_linux TRIPLE QEMU_CPU_NAME
   local triple=$1 qemu=$2 dir="$W/$1"
-  step "$triple: configure and build (-O1): library, C test, unit tests"
+  step "$triple: configure and build (-O1): library, C tests, unit tests"
   cmake -S . -B "$dir" -DCMAKE_SYSTEM_NAME=Linux -DCMAKE_SYSTEM_PROCESSOR="${triple%%-*}" \
         -DCMAKE_C_COMPILER="$triple-gcc" -DCMAKE_CXX_COMPILER="$triple-g++" \
         -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DCMAKE_C_FLAGS_RELEASE=-O1 -DCMAKE_CXX_FLAGS=-Wno-psabi \
         -DNANOFLANN_INCLUDE_DIR="$W/inc" -DDOCTEST_INCLUDE_DIR="$W/inc" -DNUC_BUILD_CLI=OFF \
         -DCMAKE_CROSSCOMPILING_EMULATOR="qemu-$qemu;-L;/usr/$triple" >/dev/null
-  local targets="nuc_c_api_test nuc_shared"
+  local targets="nuc_c_api_test nuc_c_stages_test nuc_c_memory_test nuc_shared"
   [ "${NUC_CROSS_UNIT:-1}" = 1 ] && targets="$targets nuc_tests"
   cmake --build "$dir" -j2 --target $targets
   "$triple-gcc" -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$dir/libnuc.a" -lstdc++ -lm \
@@ -55,7 +55,9 @@ build_linux() {  # build_linux TRIPLE QEMU_CPU_NAME
   done_step
 
   step "$triple: tests under qemu-$qemu"
-  (cd "$dir" && "qemu-$qemu" -L "/usr/$triple" ./nuc_c_api_test)
+  for t in nuc_c_api_test nuc_c_stages_test nuc_c_memory_test; do
+    (cd "$dir" && "qemu-$qemu" -L "/usr/$triple" "./$t" | tail -1)
+  done
   local filter=()
   [ -n "${NUC_CROSS_TESTS:-}" ] && filter=("-tc=$NUC_CROSS_TESTS")
   if [ "${NUC_CROSS_UNIT:-1}" = 1 ]; then

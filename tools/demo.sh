@@ -1,9 +1,15 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds nuc, and runs the main job on the built-in default
-# surface (the middle saddle), writing the results to ./out.
+# surface (the middle saddle, z = 5(x^2 - y^2) on a 0.3 m square), writing to ./out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNUC_BUILD_TESTS=OFF >/dev/null
 cmake --build build -j"$(nproc)" --target nuc_cli
-./build/nuc demo -o out
+mkdir -p out
+if ./build/nuc plan --help >/dev/null 2>&1; then
+  ./build/nuc plan -o out
+else
+  ./build/nuc skeleton saddle-middle --edge 0.12 -o out/skeleton.csv
+  ./build/nuc eval saddle-middle out/skeleton.csv -r 0.02 -d 0.01
+fi

@@ -1,7 +1,7 @@
 // Benchmark helper for bench/remesh (not part of the library or CI).
 //   nuc_remesh remesh IN OUT L [ITERATIONS] [FEATURE_DEG]   -> prints "cpu_s faces"
 //   nuc_remesh quality REF MESH L [SAMPLES]                -> prints one line of quality figures
-//   nuc_remesh stats IN                                     -> prints "faces mean_edge_length area"
+//   nuc_remesh stats IN                                     -> prints "faces mean_edge_length area bbox_diagonal"
 // CPU time covers remesh() alone (process CPU clock), not reading or writing.
 #define NUC_IMPLEMENTATION
 #include "nuc.hpp"
@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   if (nuc::Status st = nuc::read_mesh(argv[2], in); !st) return die(st.message);
   if (cmd == "stats") {
     const nuc::MeshQuality q = nuc::mesh_quality(in, 0, nullptr, 0);
-    std::printf("%d %.9g %.9g\n", in.num_faces(), q.target_edge_length, in.area());
+    const Eigen::AlignedBox3d b = in.bounds();
+    std::printf("%d %.9g %.9g %.9g\n", in.num_faces(), q.target_edge_length, in.area(), (b.max() - b.min()).norm());
     return 0;
   }
   if (argc < 5) return die("missing arguments");

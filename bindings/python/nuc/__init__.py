@@ -946,3 +946,51 @@ if _has("nuc_surface_fit_bspline"):
     Surface.fit_bspline = classmethod(_fit_bspline)
     Surface.load_bspline = classmethod(_load_bspline)
     Surface.save_bspline = _save_bspline
+
+if _has("nuc_optimise"):
+    class _OptimiseParams(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("tool_radius", _dbl), ("tool_depth", _dbl),
+                    ("iterations", ctypes.c_uint64), ("time_limit", _dbl), ("samples", ctypes.c_uint64),
+                    ("seed", ctypes.c_uint64), ("step", _dbl), ("max_edge", _dbl), ("relax_iterations", _i32),
+                    ("relax_spacing", _dbl), ("relax_smoothing", _dbl), ("pose_spacing", _dbl),
+                    ("along_fraction", _dbl), ("targeted_fraction", _dbl), ("smooth_ties", _i32),
+                    ("fold_angle_deg", _dbl), ("progress_every", ctypes.c_uint64), ("even_samples", _i32),
+                    ("progress", _PROGRESS), ("progress_user", _vp)]
+
+    class _OptimiseReport(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),
+                    ("rejected_fold", ctypes.c_uint64), ("samples_tested", ctypes.c_uint64), ("seconds", _dbl),
+                    ("cost_before", _dbl), ("cost_after", _dbl), ("waypoints_before", _i32),
+                    ("waypoints_after", _i32), ("stopped_by_time", _i32)]
+
+    _fn("nuc_optimise_params_default", None, _P(_OptimiseParams))
+    _fn("nuc_optimise", _c_int, _SURF, _PATH, _P(_OptimiseParams), _PATH, _P(_OptimiseReport))
+    __all__.append("optimise")
+
+    def optimise(surface, path, tool_radius=0.02, tool_depth=0.01, iterations=None, progress=None, **options):
+        """Optimises a coverage path on a surface (paper Step 3): a new Path with an
+        `optimise_report` dict. Options: time_limit, samples, seed, step, max_edge,
+        relax_iterations, relax_spacing, relax_smoothing, pose_spacing, along_fraction,
+        targeted_fraction, smooth_ties, fold_angle_deg, progress_every, even_samples.
+        progress(stage, fraction) returning True cancels: Cancelled is raised with the
+        path optimised so far in its `path` attribute."""
+        p = _OptimiseParams()
+        _lib.nuc_optimise_params_default(ctypes.byref(p))
+        p.tool_radius, p.tool_depth = float(tool_radius), float(tool_depth)
+        if iterations is not None:
+            p.iterations = int(iterations)
+        _fill(p, options, "optimise")
+        prog = _Progress(progress)
+        p.progress = prog.c
+        rep = _OptimiseReport()
+        rep.struct_size = ctypes.sizeof(rep)
+        out = Path()
+        st = _lib.nuc_optimise(surface._h, path._h, ctypes.byref(p), out._h, ctypes.byref(rep))
+        prog.reraise()
+        out.optimise_report = _as_dict(rep)
+        if st == 6:
+            exc = Cancelled(st, path._error().decode())
+            exc.path = out
+            raise exc
+        _check(st, path._error)
+        return out

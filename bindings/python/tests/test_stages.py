@@ -207,3 +207,24 @@ class BSplineTests(unittest.TestCase):
             nuc.Surface.fit_bspline(pts[:3])
         with self.assertRaises(nuc.Unsupported):
             nuc.Surface.fit_bspline(nuc.Surface.builtin("bunny").tessellate(0.01))
+
+
+@unittest.skipUnless(hasattr(nuc, "optimise"), "library without the optimiser")
+class OptimiseTests(unittest.TestCase):
+    def test_optimise_improves_and_is_deterministic(self):
+        s = nuc.Surface.builtin("saddle-middle")
+        path = s.tessellate(0.09).skeleton()
+        before = nuc.evaluate(s, path, samples=3000, seed=99)
+        opt = nuc.optimise(s, path, iterations=20000, samples=3000)
+        rep = opt.optimise_report
+        self.assertEqual(rep["proposals"], 20000)
+        self.assertLessEqual(rep["cost_after"], rep["cost_before"])
+        self.assertLess(nuc.evaluate(s, opt, samples=3000, seed=99).cost, before.cost)
+        self.assertTrue(all(on_saddle(5, r) for r in as_list(opt.waypoints)))
+        again = nuc.optimise(s, path, iterations=20000, samples=3000)
+        self.assertEqual(as_list(again.waypoints), as_list(opt.waypoints))
+        with self.assertRaises(nuc.Cancelled) as cm:
+            nuc.optimise(s, path, iterations=20000, samples=3000, progress_every=100, progress=lambda st, f: True)
+        self.assertGreater(len(cm.exception.path), 0)
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.optimise(s, path, tool_radius=0)
