@@ -28,6 +28,7 @@ struct nuc_mesh {
 // @@stages-struct begin
 struct nuc_surface {
   std::shared_ptr<const nuc::Surface> surface;        // immutable once set
+  std::shared_ptr<const nuc::BSplineSurface> bspline; // the same object when it is a B-spline
   std::string name;
   std::string last_error;
 };
@@ -497,6 +498,8 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
 static_assert(int(nuc::Resampling::per_edge) == NUC_RESAMPLE_PER_EDGE && int(nuc::PoseNormals::surface) == NUC_NORMALS_SURFACE &&
                   int(nuc::BaselineKind::spiral) == NUC_BASELINE_SPIRAL,
               "C and C++ enums disagree");
+static_assert(int(nuc::Parameterisation::harmonic) == NUC_PARAM_HARMONIC && int(nuc::Parameterisation::lscm) == NUC_PARAM_LSCM,
+              "nuc::Parameterisation and nuc_parameterisation disagree");
 
 namespace {
 
@@ -539,6 +542,7 @@ void put_point(const nuc::SurfacePoint& sp, double* out6) {
 void set_surface(nuc_surface* s, std::shared_ptr<const nuc::Surface> surf) {
   s->name = surf->name();
   s->surface = std::move(surf);
+  s->bspline.reset();
   s->last_error.clear();
 }
 
@@ -631,6 +635,117 @@ nuc_status nuc_surface_set_mesh(nuc_surface* s, const nuc_mesh* m) {
     if (!st.ok()) return record(&s->last_error, st);
     set_surface(s, std::shared_ptr<const nuc::Surface>(std::move(ms)));
     return NUC_OK;
+  });
+}
+
+void nuc_fit_params_default(nuc_fit_params* p) {
+  if (!p) return;
+  const nuc::FitParams d;
+  std::memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->degree = d.degree;
+  p->control_u = d.control_u; p->control_v = d.control_v;
+  p->tolerance = d.tolerance;
+  p->smoothness = d.smoothness;
+  p->max_refinements = d.max_refinements;
+  p->max_control_points = d.max_control_points;
+  p->parameter_corrections = d.parameter_corrections;
+  p->parameterisation = int32_t(d.parameterisation);
+  p->max_projection_slope_deg = d.max_projection_slope_deg;
+}
+
+}  // extern "C"
+namespace {
+template <class Fit>
+nuc_status fit_common(nuc_surface* s, const nuc_fit_params* params, nuc_fit_report* report, Fit&& fit) {
+  nuc_fit_params p;
+  if (!read_params(params, p, nuc_fit_params_default, s->last_error, "nuc_fit_params")) return NUC_ERROR_INVALID_ARGUMENT;
+  if (report && (report->struct_size < sizeof(uint32_t) || report->struct_size > 65536)) {
+    s->last_error = "nuc_fit_report.struct_size must be set to sizeof(nuc_fit_report)";
+    return NUC_ERROR_INVALID_ARGUMENT;
+  }
+  if (p.parameterisation < 0 || p.parameterisation > 3) {
+    s->last_error = "unknown parameterisation " + std::to_string(p.parameterisation);
+    return NUC_ERROR_INVALID_ARGUMENT;
+  }
+  nuc::FitParams fp;
+  fp.degree = p.degree;
+  fp.control_u = p.control_u; fp.control_v = p.control_v;
+  fp.tolerance = p.tolerance;
+  fp.smoothness = p.smoothness;
+  fp.max_refinements = p.max_refinements;
+  fp.max_control_points = p.max_control_points;
+  fp.parameter_corrections = p.parameter_corrections;
+  fp.parameterisation = static_cast<nuc::Parameterisation>(p.parameterisation);
+  fp.max_projection_slope_deg = p.max_projection_slope_deg;
+  auto bs = std::make_shared<nuc::BSplineSurface>();
+  nuc::FitReport fr;
+  const nuc::Status st = fit(fp, *bs, fr);
+  if (!st.ok()) return record(&s->last_error, st);
+  nuc_fit_report r;
+  std::memset(&r, 0, sizeof r);
+  r.parameterisation = int32_t(fr.parameterisation);
+  r.control_u = fr.control_u; r.control_v = fr.control_v; r.refinements = fr.refinements;
+  r.met_tolerance = fr.met_tolerance ? 1 : 0;
+  r.num_points = fr.num_points;
+  r.tolerance = fr.tolerance; r.rms_distance = fr.rms_distance; r.max_distance = fr.max_distance;
+  write_result(report, r, s->last_error, "nuc_fit_report");
+  std::shared_ptr<const nuc::BSplineSurface> cbs = std::move(bs);
+  set_surface(s, cbs);
+  s->bspline = cbs;
+  return NUC_OK;
+}
+}  // namespace
+extern "C" {
+
+nuc_status nuc_surface_fit_bspline(nuc_surface* s, const nuc_mesh* patch, const nuc_fit_params* params,
+                                   nuc_fit_report* report) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  if (!patch) return fail(s->last_error, NUC_ERROR_NULL_POINTER, "null mesh");
+  return guard(&s->last_error, [&] {
+    return fit_common(s, params, report, [&](const nuc::FitParams& fp, nuc::BSplineSurface& bs, nuc::FitReport& fr) {
+      return nuc::fit_bspline(patch->mesh, fp, bs, &fr);
+    });
+  });
+}
+
+nuc_status nuc_surface_fit_bspline_points(nuc_surface* s, const double* xyz, size_t n, const nuc_fit_params* params,
+                                          nuc_fit_report* report) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  if (!xyz && n > 0) return fail(s->last_error, NUC_ERROR_NULL_POINTER, "null points with a non-zero count");
+  return guard(&s->last_error, [&] {
+    std::vector<nuc::Vec3> pts(n);
+    for (size_t i = 0; i < n; ++i) pts[i] = nuc::Vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    return fit_common(s, params, report, [&](const nuc::FitParams& fp, nuc::BSplineSurface& bs, nuc::FitReport& fr) {
+      return nuc::fit_bspline(pts, fp, bs, &fr);
+    });
+  });
+}
+
+nuc_status nuc_surface_load_bspline(nuc_surface* s, const char* file) {
+  if (!s) return NUC_ERROR_NULL_POINTER;
+  if (!file) return fail(s->last_error, NUC_ERROR_NULL_POINTER, "null file name");
+  return guard(&s->last_error, [&] {
+    auto bs = std::make_shared<nuc::BSplineSurface>();
+    const nuc::Status st = nuc::read_bspline(file, *bs);
+    if (!st.ok()) return record(&s->last_error, st);
+    std::shared_ptr<const nuc::BSplineSurface> cbs = std::move(bs);
+    set_surface(s, cbs);
+    s->bspline = cbs;
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_surface_save_bspline(const nuc_surface* cs, const char* file) {
+  if (!cs) return NUC_ERROR_NULL_POINTER;
+  nuc_surface* s = const_cast<nuc_surface*>(cs);  // the message slot is not part of the surface
+  if (!file) return fail(s->last_error, NUC_ERROR_NULL_POINTER, "null file name");
+  return guard(&s->last_error, [&] {
+    if (!s->bspline) {
+      s->last_error = "surface '" + s->name + "' is not a B-spline (only fitted or loaded B-splines can be saved)";
+      return NUC_ERROR_UNSUPPORTED;
+    }
+    return record(&s->last_error, nuc::write_bspline(file, *s->bspline));
   });
 }
 

@@ -240,6 +240,7 @@ NUC_API nuc_status nuc_skeleton(nuc_mesh* mesh, const nuc_skeleton_params* param
 
 
 
+
 /* @@stages begin */
 /* ---- Progress and cancel ------------------------------------------------------- */
 /** Called by long operations with the stage name ("remesh", ...) and a fraction in [0, 1],
@@ -274,6 +275,43 @@ NUC_API nuc_status nuc_surface_set_saddle(nuc_surface* surface, double k, double
 NUC_API nuc_status nuc_surface_set_paraboloid(nuc_surface* surface, double c, double radius);
 /** The mesh itself as a surface (copied): any topology. */
 NUC_API nuc_status nuc_surface_set_mesh(nuc_surface* surface, const nuc_mesh* mesh);
+
+#define NUC_HAS_BSPLINE 1 /* temporary: while stages land */
+typedef enum nuc_parameterisation {
+  NUC_PARAM_AUTOMATIC = 0,
+  NUC_PARAM_PLANAR = 1,
+  NUC_PARAM_LSCM = 2,
+  NUC_PARAM_HARMONIC = 3
+} nuc_parameterisation;
+typedef struct nuc_fit_params {
+  uint32_t struct_size;
+  int32_t degree;                 /* 3 */
+  int32_t control_u, control_v;   /* 0, 0 = adaptive */
+  double tolerance;               /* mesh units; 0 = 1e-3 of the bounding-box diagonal */
+  double smoothness;              /* 1e-6 */
+  int32_t max_refinements;        /* 8 */
+  int32_t max_control_points;     /* 4096 */
+  int32_t parameter_corrections;  /* 2 */
+  int32_t parameterisation;       /* nuc_parameterisation */
+  double max_projection_slope_deg; /* 70 */
+} nuc_fit_params;
+typedef struct nuc_fit_report {
+  uint32_t struct_size; /* set by the caller (sizeof) */
+  int32_t parameterisation, control_u, control_v, refinements, met_tolerance;
+  uint64_t num_points;
+  double tolerance, rms_distance, max_distance;
+} nuc_fit_report;
+NUC_API void nuc_fit_params_default(nuc_fit_params* params);
+/** Fits a trimmed B-spline to a disk-like patch (one component, one outer boundary).
+ *  `report` may be NULL. Errors on `surface`. */
+NUC_API nuc_status nuc_surface_fit_bspline(nuc_surface* surface, const nuc_mesh* patch, const nuc_fit_params* params,
+                                           nuc_fit_report* report);
+/** Fits a height-field point cloud (3 doubles per point). */
+NUC_API nuc_status nuc_surface_fit_bspline_points(nuc_surface* surface, const double* xyz, size_t num_points,
+                                                  const nuc_fit_params* params, nuc_fit_report* report);
+/** The nuc-bspline text format (bit-exact round trip). Saving needs a B-spline surface. */
+NUC_API nuc_status nuc_surface_load_bspline(nuc_surface* surface, const char* file);
+NUC_API nuc_status nuc_surface_save_bspline(const nuc_surface* surface, const char* file);
 
 /** Name of the surface ("" when empty); valid until the surface is changed. */
 NUC_API const char* nuc_surface_name(const nuc_surface* surface);

@@ -4,7 +4,7 @@
 #define NUC_IMPLEMENTATION
 #include "nuc.hpp"
 
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 
 static nuc::Mesh wavy_grid(int n) {
@@ -24,18 +24,25 @@ static nuc::Mesh wavy_grid(int n) {
   return m;
 }
 
+// Process CPU time, best of reps: the machines are shared, and CPU time is what the
+// skeleton costs us; wall time would mostly measure the neighbours.
+static double cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 static double seconds(const std::function<void()>& f, int reps) {
   double best = 1e300;
   for (int r = 0; r < reps; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = cpu_now();
     f();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    best = std::min(best, cpu_now() - t0);
   }
   return best;
 }
 
 int main() {
-  std::printf("| triangles | sub-facets | validate s | skeleton s (total) | Msub-facets/s | strategy |\n");
+  std::printf("CPU seconds, best of 3-5 runs, one thread.\n\n| triangles | sub-facets | validate s | skeleton s (total) | Msub-facets/s | strategy |\n");
   std::printf("|---:|---:|---:|---:|---:|---|\n");
   for (auto strat : {nuc::SkeletonStrategy::paper, nuc::SkeletonStrategy::breadth_first}) {
     std::vector<double> lx, ly;

@@ -238,40 +238,50 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
     // Walk around the tree: in facet f entered at quad s, emit q_s, q_{s+1}, ... and
     // before stepping from q_{k-1} to q_k across the spoke to edge e_k, descend into the
     // child behind e_k (if any), entering it at the quad holding v_k. Explicit stack.
-    struct Frame { Index f, s, t; };
+    // Each frame caches its facet's barycentre and mean vertex normal: every sub-facet
+    // centre (and normal) is b/4 + v_k/8 + v_{k+1}/2 + v_{k+2}/8 of them.
+    struct Frame { Index f, s, t; Vec3 b, nb; };
     std::vector<Frame> stack;
+    auto make_frame = [&](Index f, Index s) {
+      Frame fr{f, s, 0, m.face_centroid(f), Vec3::Zero()};
+      if (!params.surface) {
+        for (Index i = 0; i < m.face_size(f); ++i) fr.nb += vn[m.face_vertex(f, i)];
+        fr.nb /= double(m.face_size(f));
+      }
+      return fr;
+    };
     const Index root_start = open - m.face_offsets[root];  // q_s..q_{s-1}: spoke s is never crossed
-    stack.push_back({root, root_start, 0});
+    stack.push_back(make_frame(root, root_start));
     while (!stack.empty()) {
       Frame& fr = stack.back();
       const Index n = m.face_size(fr.f);
       if (fr.t == n) { stack.pop_back(); continue; }
       const Index k = (fr.s + fr.t) % n;
+      const Index base = m.face_offsets[fr.f];
       if (fr.t > 0) {
         // crossing spoke k between q_{k-1} and q_k: a child behind edge e_k?
-        const Index h = m.face_offsets[fr.f] + k;
-        const Index o = adj.opposite[h];
-        if (o != kNone && parent_he[adj.face_of[o]] == o && adj.face_of[o] != fr.f) {
+        const Index o = adj.opposite[base + k];
+        if (o != kNone && parent_he[adj.face_of[o]] == o) {
           const Index g = adj.face_of[o];
           parent_he[g] = kNone - 2;  // mark as visited so we do not descend twice
-          stack.push_back({g, o - m.face_offsets[g], 0});
+          stack.push_back(make_frame(g, o - m.face_offsets[g]));  // invalidates fr
           continue;
         }
       }
+      const Index a = m.face_indices[base + k], b = m.face_indices[base + (k + 1) % n],
+                  d = m.face_indices[base + (k + 2) % n];
       Waypoint w;
       w.facet = fr.f;
       w.corner = k;
-      w.position = subfacet_center(m, fr.f, k);
+      w.position = 0.25 * fr.b + 0.125 * m.positions[a] + 0.5 * m.positions[b] + 0.125 * m.positions[d];
       if (params.surface) {
         const SurfacePoint sp = params.surface->closest_point(w.position);
         w.position = sp.position;
         w.normal = sp.normal;
       } else {
-        const Index a = m.face_vertex(fr.f, k), b = m.face_vertex(fr.f, (k + 1) % n), d = m.face_vertex(fr.f, (k + 2) % n);
-        Vec3 nb = Vec3::Zero();
-        for (Index i = 0; i < n; ++i) nb += vn[m.face_vertex(fr.f, i)];
-        const Vec3 nrm = 0.25 * nb / double(n) + 0.125 * vn[a] + 0.5 * vn[b] + 0.125 * vn[d];
-        w.normal = nrm.norm() > 0 ? Vec3(nrm.normalized()) : Vec3(m.face_area_vector(fr.f).normalized());
+        const Vec3 nrm = 0.25 * fr.nb + 0.125 * vn[a] + 0.5 * vn[b] + 0.125 * vn[d];
+        const double len = nrm.norm();
+        w.normal = len > 0 ? Vec3(nrm / len) : Vec3(m.face_area_vector(fr.f).normalized());
       }
       path.waypoints.push_back(w);
       ++fr.t;

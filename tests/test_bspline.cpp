@@ -498,6 +498,51 @@ TEST_CASE("bspline: bumpy disk-like patch (stand-in for the bunny patch) within 
   CHECK(loop.size() == 120);
 }
 
+TEST_CASE("bspline: the frontal bunny patch: tolerance, trim follows the boundary, inversion") {
+  nuc::Mesh patch;
+  REQUIRE(nuc::bunny_front_mesh(patch).ok());
+  const double diag = patch.bounds().diagonal().norm();
+  nuc::FitParams fp;
+  fp.tolerance = 5e-3 * diag;  // stated tolerance: 0.5 % of the patch size (the patch has only ~220 vertices)
+  nuc::BSplineSurface fit; nuc::FitReport rep;
+  const nuc::Status st = nuc::fit_bspline(patch, fp, fit, &rep);
+  REQUIRE_MESSAGE(st.ok(), st.message);
+  MESSAGE("bunny-front: " << rep.num_points << " points, " << std::string(nuc::parameterisation_name(rep.parameterisation)) << ", "
+          << rep.control_u << "x" << rep.control_v << " controls, rms " << rep.rms_distance << ", max " << rep.max_distance);
+  CHECK(rep.met_tolerance);
+  CHECK(rep.max_distance <= 5e-3 * diag);
+  // every input vertex is within the tolerance of the fitted surface (true closest point)
+  double worst = 0;
+  for (const nuc::Vec3& p : patch.positions) worst = std::max(worst, fit.invert(p).distance);
+  CHECK(worst <= 5e-3 * diag);
+  // the trimming curve follows the patch boundary: boundary vertices invert onto it
+  nuc::Adjacency adj;
+  REQUIRE(nuc::build_adjacency(patch, adj).ok());
+  int nb = 0, on = 0;
+  for (nuc::Index h = 0; h < patch.num_halfedges(); ++h) {
+    if (!adj.is_boundary(h)) continue;
+    const nuc::Vec3 p = patch.positions[adj.source(patch, h)];
+    const nuc::InversionResult r = fit.invert(p);
+    ++nb;
+    on += r.distance <= 5e-3 * diag;
+  }
+  CHECK(nb > 20);
+  CHECK(on == nb);
+  // inversion against brute force, points near the surface and beyond the rim
+  nuc::Rng rng(8);
+  std::vector<nuc::SurfacePoint> smp;
+  fit.sample(12, 3, smp);
+  for (size_t i = 0; i < smp.size(); ++i) {
+    const nuc::Vec3 q = smp[i].position + smp[i].normal * rng.uniform(-0.02, 0.02) +
+                        nuc::Vec3(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+    const double bd = brute_distance(fit, q, nullptr);
+    const nuc::InversionResult r = fit.invert(q);
+    CAPTURE(q.transpose());
+    CHECK(r.distance <= bd + 1e-9);
+    CHECK(r.distance >= bd - 1e-6);
+  }
+}
+
 TEST_CASE("bspline: text format round-trips bit-exactly") {
   nuc::BSplineSurface cap;
   REQUIRE(nuc::fit_bspline(polar_disk(8, 0.1, [](double x, double y) { return x * y + 0.1 * x; }), nuc::FitParams{}, cap).ok());

@@ -57,11 +57,18 @@ Alternative readings (to reproduce another implementation's choices):
   --runs-across-segments   dense indices are global; runs are not broken between
                            the last pose of one segment and the first of the next.
   --turn-across-segments   T also counts the angle between consecutive segments.
+  --spacing strict         every multiple of h strictly below the segment length,
+                           then the end point (may give a near-duplicate end pose).
+  --tangent-fallback fixed a degenerate tangent becomes the coordinate axis least
+                           aligned with n, made orthogonal to n.
   --spacing uniform        each segment is divided into ceil(Ls/h) equal steps.
   --spacing drop           only the multiples of h (the end point is dropped
                            unless it falls on one).
   --tangent polyline       T's tangents from the resampled polyline points before
                            projection (smooth; the default uses the projected p_i).
+  --path-normals edge      use the path normals on every edge whose two waypoints
+                           both carry one (surface normals elsewhere), instead of
+                           all-or-nothing for the whole path.
   --global-arclength       resample the concatenated segments at multiples of h of
                            the total arc length (poses continue across jumps).
 """
@@ -419,6 +426,12 @@ def arc_parameters(length, h, mode):
     if mode == 'uniform':
         steps = max(1, int(math.ceil(length / h - 1e-9)))
         return [length * i / steps for i in range(steps + 1)]
+    if mode == 'strict':   # every multiple of h strictly below the length, then the end
+        s, i = [], 0
+        while i * h < length:
+            s.append(i * h)
+            i += 1
+        return s + [length]
     k = int(math.floor(length / h))
     s = [i * h for i in range(k + 1) if i * h <= length]
     if mode == 'end' and length - s[-1] > 1e-9 * h:
@@ -447,10 +460,16 @@ def dense_poses(mesh, segments, r, opts):
     """(positions, normals, segment id per pose, L, h, max projection distance)."""
     lengths = [segment_length(seg) for seg in segments]
     total = math.fsum(lengths)
+    if opts.spacing == 'strict':   # plain running sum over all edges
+        total = 0.0
+        for seg in segments:
+            for k in range(len(seg) - 1):
+                total += norm(sub(seg[k + 1][0], seg[k][0]))
     if not total > 0.0:
         raise InputError('the path has zero length')
     h = min(r / 10.0, total / 2000.0)
-    use_path_normals = opts.normals == 'path' and all(n is not None for seg in segments for _, n in seg)
+    use_path_normals = opts.normals == 'path' and (
+        opts.path_normals == 'edge' or all(n is not None for seg in segments for _, n in seg))
     raw = []   # (position, path normal, segment)
     if opts.global_arclength:
         # one polyline through all segments; poses continue at multiples of h
@@ -474,7 +493,8 @@ def dense_poses(mesh, segments, r, opts):
             cum = [0.0]
             for k in range(len(seg) - 1):
                 cum.append(cum[-1] + norm(sub(seg[k + 1][0], seg[k][0])))
-            for s in arc_parameters(lengths[sid], h, opts.spacing):
+            # 'strict' compares with the plain running sum, as a C++ loop accumulates it
+            for s in arc_parameters(cum[-1] if opts.spacing == 'strict' else lengths[sid], h, opts.spacing):
                 raw.append(interpolate(seg, cum, s) + (sid,))
     positions, normals, seg_of, unprojected = [], [], [], []
     max_dist = 0.0
@@ -488,7 +508,7 @@ def dense_poses(mesh, segments, r, opts):
     return positions, normals, seg_of, total, h, max_dist, unprojected
 
 
-def turning(positions, normals, seg_of, across_segments):
+def turning(positions, normals, seg_of, across_segments, fallback='previous'):
     """T: sum of frame rotation angles between consecutive dense poses."""
     n = len(positions)
     xs = []
@@ -501,6 +521,14 @@ def turning(positions, normals, seg_of, across_segments):
         z = normals[i]
         tangent = sub(positions[hi], positions[lo])
         x = normalized(sub(tangent, scale(z, dot(tangent, z))))
+        if fallback == 'fixed':
+            t = sub(tangent, scale(z, dot(tangent, z)))
+            if not norm(t) > 1e-12 * norm(tangent):
+                # the axis least aligned with z, made orthogonal to it
+                k = min(range(3), key=lambda j: (abs(z[j]), j))
+                e = [0.0, 0.0, 0.0]
+                e[k] = 1.0
+                x = normalized(sub(tuple(e), scale(z, z[k])))
         if x is None and prev_x is not None:
             x = normalized(sub(prev_x, scale(z, dot(prev_x, z))))
         if x is None:   # no direction at all: any vector orthogonal to z
@@ -622,8 +650,10 @@ def main(argv):
                     help='per-sample mismatches tolerated in mode 1 (default 0)')
     ap.add_argument('--runs-across-segments', action='store_true')
     ap.add_argument('--turn-across-segments', action='store_true')
-    ap.add_argument('--spacing', choices=('end', 'uniform', 'drop'), default='end')
+    ap.add_argument('--spacing', choices=('end', 'strict', 'uniform', 'drop'), default='end')
+    ap.add_argument('--tangent-fallback', choices=('previous', 'fixed'), default='previous')
     ap.add_argument('--global-arclength', action='store_true')
+    ap.add_argument('--path-normals', choices=('all', 'edge'), default='all')
     ap.add_argument('--tangent', choices=('projected', 'polyline'), default='projected')
     opts = ap.parse_args(argv)
     if not (opts.r > 0.0 and opts.d > 0.0 and math.isfinite(opts.r) and math.isfinite(opts.d)):
@@ -635,7 +665,7 @@ def main(argv):
     segments = read_path(opts.path)
     positions, normals, seg_of, length, h, max_dist, unprojected = dense_poses(mesh, segments, opts.r, opts)
     T = turning(unprojected if opts.tangent == 'polyline' else positions, normals, seg_of,
-                opts.turn_across_segments)
+                opts.turn_across_segments, opts.tangent_fallback)
 
     if opts.counts:
         samples, nuc_counts = read_counts(opts.counts)
@@ -664,7 +694,10 @@ def main(argv):
 
     if opts.nuc_json:
         text = sys.stdin.read() if opts.nuc_json == '-' else open(opts.nuc_json).read()
-        nuc = json.loads(text)
+        try:
+            nuc = json.loads(text)
+        except ValueError:
+            raise InputError('%s: not a JSON object (did nuc eval fail?)' % opts.nuc_json)
         for key in ('L', 'T', 'spacing'):
             if key in nuc:
                 diff = abs(mine[key] - nuc[key])
