@@ -67,6 +67,8 @@ if(NUC_BUILD_CLI)
     examples/cli/cmd_eval.cpp
     examples/cli/cmd_surface.cpp
     examples/cli/cmd_baseline.cpp
+    examples/cli/cmd_plan.cpp
+    examples/cli/cmd_fit.cpp
   )
   add_executable(nuc_cli ${NUC_CLI_SOURCES})
   set_target_properties(nuc_cli PROPERTIES OUTPUT_NAME nuc)
@@ -84,6 +86,9 @@ if(NUC_BUILD_TESTS)
     tests/test_io.cpp
     tests/test_surfaces.cpp
     tests/test_metrics.cpp
+    tests/test_points.cpp
+    tests/test_optimise.cpp
+    tests/test_bspline.cpp
   )
   add_executable(nuc_tests tests/main.cpp ${NUC_TEST_SOURCES})
   target_include_directories(nuc_tests PRIVATE ${DOCTEST_INCLUDE_DIR})
@@ -114,6 +119,12 @@ if(NUC_BUILD_TESTS)
     add_test(NAME cli COMMAND ${CMAKE_COMMAND} -DNUC=$<TARGET_FILE:nuc_cli>
              -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_test
              -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_test.cmake)
+    # an independent Python implementation of the metrics (tools/check_metrics.py) must agree
+    find_program(NUC_PYTHON3 python3)
+    if(NUC_PYTHON3)
+      add_test(NAME check_metrics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_metrics.sh
+               $<TARGET_FILE:nuc_cli> ${CMAKE_CURRENT_BINARY_DIR}/check_metrics_work)
+    endif()
   endif()
 endif()
 

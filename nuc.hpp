@@ -45,6 +45,7 @@
 //   Mesh: indexed polygons, half-edge adjacency, topology
 //   Validation and repair
 //   Mesh file I/O: OBJ, OFF, STL, PLY
+//   Isotropic remeshing (paper Step 1)
 //   Path: waypoints with normals, one segment per connected component
 //   Edge subdivision (paper Eq. 1)
 //   Coverage skeleton (paper Step 2, Eqs. 2-4, Theorems 1-2)
@@ -58,6 +59,8 @@
 //   Contact model and coverage metrics (paper Sec. V-A, Table II)
 //   Incremental coverage (for the optimiser)
 //   Baselines: boustrophedon and spiral in the chart (paper Sec. V-A)
+//   Optimiser (paper Step 3)
+//   Plan: the whole pipeline in one call
 //
 #ifndef NUC_HPP_INCLUDED
 #define NUC_HPP_INCLUDED
@@ -469,6 +472,93 @@ Status write_mesh_to_memory(std::string& out, const Mesh& m, const WriteParams& 
 
 }  // namespace nuc
 
+// ---- 30_remesh.hpp ---------------------------------------------------------
+namespace nuc {
+
+// [SECTION] Isotropic remeshing (paper Step 1)
+/// Parameters of remesh(). Only target_edge_length has no usable default.
+struct RemeshParams {
+  /// Target edge length L in mesh units (absolute, > 0). Edges end up in about [0.8, 4/3]·L.
+  double target_edge_length = 0;
+  /// Rounds of split / collapse / flip / relax / project. 10 is what MeshLab and
+  /// pmp-library use by default; fewer rounds leave the valences less regular.
+  int iterations = 10;
+  /// Interior edges whose dihedral angle (between face normals) exceeds this are kept as
+  /// feature polylines, in degrees; 0 disables feature detection (boundaries are always kept).
+  double feature_angle_deg = 60;
+  /// A vertex of a feature or boundary polyline where the polyline turns by more than
+  /// this (degrees, in (0, 180]) is a corner and stays put, like vertices where != 2
+  /// feature/boundary edges meet.
+  double corner_angle_deg = 60;
+  /// Project relaxed vertices back onto the input triangles (closest point within the
+  /// vertex's feature-bounded patch). false leaves them in the tangent plane; feature and
+  /// boundary vertices always stay on the input polylines.
+  bool project = true;
+  /// Face budget: the estimate area / (sqrt(3)/4 · L²) must not exceed it (checked
+  /// before any work), and the remesher stops with Code::budget_exceeded if splitting
+  /// ever produces more than twice as many faces.
+  size_t max_faces = 20'000'000;
+  /// Optional: called once per iteration (stage "remesh"); returning false cancels.
+  ProgressFn progress;
+};
+
+/// What remesh() did. Counts are summed over all iterations.
+struct RemeshReport {
+  Index input_faces = 0;        ///< triangles after triangulating the input
+  Index output_faces = 0, output_vertices = 0;
+  Index feature_edges = 0;      ///< input edges kept as features (dihedral test), boundaries excluded
+  Index boundary_edges = 0;     ///< input boundary edges
+  Index polylines = 0;          ///< feature/boundary polylines (chains between corners, or closed loops)
+  Index corners = 0;            ///< fixed vertices (polyline ends, junctions and sharp turns)
+  Index patches = 0;            ///< surface regions bounded by features (each has its own search tree)
+  size_t splits = 0, collapses = 0, flips = 0;
+  int iterations = 0;
+};
+
+/// Explicit isotropic remeshing (Botsch & Kobbelt 2004): per iteration, split edges longer
+/// than 4/3·L, collapse edges shorter than 4/5·L, flip edges towards valence 6 (4 on
+/// boundaries), relax vertices tangentially (area-weighted centroid of their faces) and
+/// project them back onto the input. Features (see RemeshParams) and boundaries are kept
+/// as polylines: their vertices move only along the input polylines (by arc length) and
+/// their corners never move. Components, boundary loops and genus are preserved.
+/// The input may hold polygons (fan-triangulated first); the output holds triangles.
+/// Deterministic (no randomness). Input vertices referenced by no face are dropped.
+/// Errors (nothing is computed): Code::invalid_argument (L <= 0 or not finite, bad
+/// iterations or angles), Code::invalid_mesh (validate() problems, named),
+/// Code::budget_exceeded (too many output faces for max_faces), Code::cancelled.
+Status remesh(const Mesh& in, const RemeshParams& params, Mesh& out, RemeshReport* report = nullptr);
+
+/// Quality figures of a mesh against a target edge length L (and, optionally, against
+/// a reference surface). Lengths are relative to L, distances to the reference's
+/// bounding-box diagonal. Polygons are fan-triangulated for angles and sampling.
+struct MeshQuality {
+  Index vertices = 0, faces = 0, edges = 0;
+  double target_edge_length = 0;
+  double edge_mean = 0, edge_std = 0;   ///< relative to L
+  double edge_cv = 0;                   ///< std / mean
+  double edge_min = 0, edge_max = 0;    ///< relative to L
+  double in_band = 0;                   ///< fraction of edges with length in [0.8, 4/3]·L
+  double min_angle_deg = 0, max_angle_deg = 0;
+  double below_30 = 0;                  ///< fraction of triangle angles below 30 degrees
+  double valence6 = 0;                  ///< fraction of interior vertices with valence 6
+  Index interior_vertices = 0;
+  /// Sampled one-sided Hausdorff distances (vertices plus area-uniform samples of one
+  /// mesh, closest points on the other), divided by the reference bbox diagonal. NaN
+  /// without a reference.
+  double hausdorff_ref_to_mesh = std::numeric_limits<double>::quiet_NaN();
+  double hausdorff_mesh_to_ref = std::numeric_limits<double>::quiet_NaN();
+  double bbox_diagonal = 0;             ///< of the reference (of the mesh if none)
+  double hausdorff() const { return std::max(hausdorff_ref_to_mesh, hausdorff_mesh_to_ref); }
+};
+
+/// Computes MeshQuality for m (any valid polygon mesh). target_L <= 0 uses the mean edge
+/// length. With a reference, samples `hausdorff_samples` area-uniform points on each mesh
+/// (fixed seed: deterministic) in addition to all vertices.
+MeshQuality mesh_quality(const Mesh& m, double target_L, const Mesh* reference = nullptr,
+                         size_t hausdorff_samples = 100000);
+
+}  // namespace nuc
+
 // ---- 40_path.hpp -----------------------------------------------------------
 namespace nuc {
 
@@ -534,9 +624,15 @@ std::vector<Vec3> vertex_normals(const Mesh& mesh);
 enum class SkeletonStrategy : int {
   paper = 0,          ///< depth-first, first uncovered neighbour in edge order (the paper's rule)
   breadth_first = 1,  ///< breadth-first from the start facet: shorter branches, more turns
+  /// Depth-first along a direction field (SkeletonParams::direction projected on each
+  /// facet): keep going straight while possible, step sideways (towards the field's
+  /// normal side, then back) only at the end of a run, reversing the heading. The tree
+  /// becomes a snake of long parallel runs, so the walk around it is a boustrophedon of
+  /// run pairs: far fewer turns than `paper`.
+  aligned = 2,
 };
 const char* strategy_name(SkeletonStrategy s) noexcept;
-/// Parses "paper", "bfs" / "breadth-first"; false if unknown.
+/// Parses "paper", "bfs" / "breadth-first", "aligned" / "straight"; false if unknown.
 bool parse_strategy(const std::string& name, SkeletonStrategy& out);
 
 struct SkeletonParams {
@@ -547,6 +643,11 @@ struct SkeletonParams {
   /// Optional surface to project waypoints onto (position and normal); nullptr = use
   /// the mesh itself (vertex normals interpolated at the sub-facet centre).
   const Surface* surface = nullptr;
+  /// Strategy `aligned`: the run direction (any length; projected on each facet's
+  /// plane). Zero = automatic: the mesh's principal axis of largest extent (area-weighted
+  /// PCA of face centroids); when the two largest extents agree within 5 %, the
+  /// direction in their plane closest to the x axis (so symmetric parts get a stable one).
+  Vec3 direction = Vec3::Zero();
 };
 
 /// Per-component summary of a skeleton.
@@ -1344,6 +1445,318 @@ Status spiral_path(const Surface& surface, const BaselineParams& params, Path& o
 /// Either of the above.
 Status baseline_path(BaselineKind kind, const Surface& surface, const BaselineParams& params, Path& out,
                      BaselineInfo* info = nullptr);
+
+}  // namespace nuc
+// ---- 70_optimise.hpp -------------------------------------------------------
+#include <chrono>
+namespace nuc {
+
+// [SECTION] Optimiser (paper Step 3)
+/// Stochastic local optimisation of a coverage path against the coverage Cost.
+///
+/// Per proposal: pick a waypoint, a direction in its tangent plane (perpendicular to the
+/// path, or along it) and a distance up to `step` r; move the waypoint there, put it back
+/// on the surface (closest point, normal of the surface) and keep the move only if the
+/// Cost on the optimiser's own samples decreases (or stays equal while the path gets
+/// smoother, see `smooth_ties`). Coverage is updated incrementally: a move changes the
+/// poses of the two path edges at the waypoint only, so only the samples near those
+/// are recounted (O(local), not O(N)).
+///
+/// The optimiser's model of the dense poses: each path edge (w_j, w_j+1) gets
+/// m = max(1, ceil(|edge| / h)) poses at t = k / m, k < m, plus the segment's last
+/// waypoint (the metrics' Resampling::per_edge); a pose's position is the point of the
+/// chord (not re-projected onto the surface: the chords are short after `max_edge`
+/// refinement, so the sag is far below the depth d) and its normal the normalised
+/// interpolation of the waypoint normals. Every figure the pipeline reports comes from a
+/// fresh evaluate_coverage() with other samples, not from this model.
+struct OptimiseParams {
+  /// Proposal budget: the deterministic stopping rule (same seed -> same path, bit for
+  /// bit). 0 = automatic: iterations_per_waypoint times the waypoints of the refined path.
+  size_t iterations = 0;
+  double iterations_per_waypoint = 1000;
+  /// Wall-time budget in seconds (0 = none). A time budget is not deterministic: where it
+  /// stops depends on the machine. Whichever budget is reached first ends the run.
+  double time_limit = 0;
+  /// The optimiser's own samples (area-uniform, thinned to an even spread, see
+  /// `even_samples`), drawn with `seed` (independent of any evaluation's seed): about
+  /// `samples_per_disc` per tool disc area (pi r^2) of the surface, at least
+  /// `min_samples`; `samples` > 0 fixes the number instead.
+  size_t samples = 0;
+  double samples_per_disc = 130;
+  size_t min_samples = 2000, max_samples = 400000;
+  uint64_t seed = 0x6f7074ULL;
+  /// Largest move, relative to the tool radius r (the paper: 0.1).
+  double step = 0.1;
+  /// Before optimising, split path edges longer than max_edge r (new waypoints on the
+  /// surface), so the path can bend between the skeleton's waypoints; 0 = keep them.
+  double max_edge = 0.5;
+  /// Spacing relaxation before the stochastic search (deterministic, no samples): each
+  /// waypoint moves across the path so that the nearest other parts of the path beside
+  /// it lie `relax_spacing` r away (the width of the tool's track), or halfway between
+  /// them when there is one on each side; plus Laplacian smoothing with weight
+  /// `relax_smoothing`. Rounds of it; 0 = none.
+  int relax_iterations = 0;
+  double relax_spacing = 2.0;
+  double relax_smoothing = 0.3;
+  /// Spacing of the model's dense poses relative to r; 0 = the metrics' h = min(r/10,
+  /// L/2000), but at least r/20 (a short path would otherwise get very dense poses).
+  double pose_spacing = 0;
+  /// Draw new samples every `resample_every` proposals (0 = never): the path then
+  /// cannot fit itself to one sample set (the Cost it is judged by uses other samples).
+  size_t resample_every = 5000;
+  /// Two-level evaluation: a proposal is first evaluated on `screen_samples` other
+  /// samples (cheap) and only evaluated on the full set when it does not worsen their
+  /// Cost. 0 (or >= samples) = no screening.
+  size_t screen_samples = 0;
+  /// Fraction of proposals that move a section of the path: 2w+1 consecutive waypoints
+  /// (w uniform in 1..section_max) across the path, by cos^2-weighted amounts (a bump,
+  /// not a kink), so that a whole stretch of a pass can shift.
+  double section_fraction = 0.3;
+  int section_max = 6;
+  /// Extra weight, per count above 2, of samples covered 3 or more times in the
+  /// optimiser's objective (Cost plus this penalty): steers towards Max <= 2. 0 = plain Cost.
+  int over_penalty = 2;
+  /// Fraction of proposals along the path (re-spacing waypoints) instead of across it.
+  double along_fraction = 0.2;
+  /// Fraction of proposals aimed at a sample with n != 1: the waypoint nearest to it
+  /// moves towards it (n = 0) or away from it (n >= 2).
+  double targeted_fraction = 0.5;
+  /// Accept moves that leave the Cost unchanged but lower the sum of squared turning
+  /// angles at the three waypoints they affect (straightens the path where coverage
+  /// does not care).
+  bool smooth_ties = true;
+  /// A waypoint where the path turns by more than this (degrees) is a fold-back; moves
+  /// may not create one where the input path had none, nor make a path edge cross
+  /// another (in the tangent plane; see optimise_path()).
+  double fold_angle_deg = 120;
+  /// Stage "optimise" progress: called about every `progress_every` proposals with the
+  /// fraction of the budget used; returning false cancels (Code::cancelled).
+  ProgressFn progress;
+  size_t progress_every = 20000;
+  /// Evenly spread samples: draw 4x `samples` area-uniform points and keep those at
+  /// least a spacing apart (greedy, in sampling order) until `samples` remain, so no
+  /// gap of the path can hide between clumps of samples. false = plain uniform samples.
+  bool even_samples = true;
+};
+
+/// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
+/// the path's waypoints and n(q) for a fixed set of sample points. propose() computes the
+/// Cost after moving some consecutive waypoints, re-examining only the samples near the
+/// two path edges at each moved waypoint; commit() applies it. The counts always equal a
+/// full recount of the current path (coverage_counts() over poses(); tested).
+/// Not thread-safe for mutation.
+class IncrementalCoverage {
+ public:
+  /// h: pose spacing (m). Normals of `path` must be unit (no zero normals).
+  void init(const Path& path, const Tool& tool, const std::vector<Vec3>& samples, double h);
+  /// Replaces the samples and recounts.
+  void resample(const std::vector<Vec3>& samples);
+  /// n(q) from scratch.
+  void recount();
+  /// The model's dense poses (per edge, chord points, interpolated normals).
+  DensePoses poses() const;
+  /// The objective: sum over the samples of |n - 1| plus over_penalty (n - 2) where n > 2
+  /// (see set_over_penalty; with 0, dev / N is the Cost).
+  long long dev() const { return dev_; }
+  size_t num_samples() const { return N_; }
+  /// Cost = mean |n - 1| over the samples (from the histogram, without any penalty).
+  double cost() const;
+  /// Extra weight per count above 2 in dev() (steers away from Max > 2); recounts.
+  void set_over_penalty(int penalty) { over_penalty_ = penalty; recount(); }
+  /// Samples per count value.
+  const std::vector<size_t>& histogram() const { return hist_; }
+  Index size() const { return Index(pos_.size()); }
+  const Vec3& position(Index j) const { return pos_[j]; }
+  const Vec3& normal(Index j) const { return nrm_[j]; }
+  Index seg_first(Index j) const { return seg_first_[j]; }
+  Index seg_last(Index j) const { return seg_last_[j]; }
+  /// Counts in the sample index's sorted order; sample_point(k) is that sample and
+  /// sample_order()[k] its index in the samples given to init().
+  const std::vector<int>& counts_sorted() const { return n_; }
+  Vec3 sample_point(Index k) const { return grid_.point(k); }
+  const std::vector<Index>& sample_order() const { return grid_.order(); }
+  /// dev() after moving waypoint j to (p, n); the state is unchanged until commit().
+  long long propose(Index j, const Vec3& p, const Vec3& n) { return propose_range(j, 1, &p, &n); }
+  /// dev() after moving waypoints j0 .. j0+count-1 (all in one segment) to p[i], n[i].
+  long long propose_range(Index j0, Index count, const Vec3* p, const Vec3* n);
+  /// The sample changes of the last proposal: (sorted index, new count).
+  const std::vector<std::pair<Index, int>>& proposal_changes() const { return changed_; }
+  /// Applies the last proposal (no-op if there is none pending).
+  void commit();
+  /// `like` with this model's waypoint positions and normals.
+  Path path(const Path& like) const;
+  /// Samples examined by all proposals so far (a work measure).
+  size_t samples_tested() const { return tests_; }
+
+ private:
+  int dev_of(int n) const { return n == 0 ? 1 : n - 1 + (n > 2 ? over_penalty_ * (n - 2) : 0); }
+  static void add_hist(std::vector<size_t>& h, int v, int s);
+  Index slot_size(const Vec3& a, const Vec3* b) const;
+  static void slot_pose(Index k, Index m, const Vec3& a, const Vec3& an, const Vec3* b, const Vec3* bn, Vec3& p, Vec3& n);
+  long long scan(Index no, Index nn, double r2, double d);
+  static int popcount64(uint64_t x);
+
+  Tool tool_;
+  double h_ = 0, R_ = 0;
+  std::vector<Vec3> pos_, nrm_;
+  std::vector<Index> seg_first_, seg_last_, offsets_;
+  PointGrid grid_;
+  size_t N_ = 0;
+  std::vector<int> n_;
+  std::vector<size_t> hist_;
+  long long dev_ = 0, pdev_ = 0;
+  int over_penalty_ = 0;
+  std::vector<uint32_t> stamp_;
+  bool pending_ = false;
+  Index pj_ = kNone, pcount_ = 0;
+  std::vector<Vec3> pp_, pn_;
+  uint32_t stamp_id_ = 0;
+  std::vector<Index> slot_, chunk_;
+  std::vector<double> masks_, gx_, gy_, gz_, gm_;
+  std::vector<double> old_, new_, cx_, cy_, cz_;
+  std::vector<Index> cand_;
+  bool has_before_ = false, has_after_ = false;
+  Vec3 before_p_, before_n_, after_p_, after_n_;
+  std::vector<std::pair<Index, int>> changed_;
+  std::vector<Vec3> poly_;
+  double shift_ = 0;
+  size_t tests_ = 0;
+};
+
+/// One point of the Cost-against-time history.
+struct OptimiseTrace {
+  size_t proposals = 0;
+  double seconds = 0;
+  double cost = 0;  ///< on the optimiser's samples
+};
+
+struct OptimiseReport {
+  size_t proposals = 0, accepted = 0;
+  size_t rejected_fold = 0;       ///< improving moves rejected for a fold-back or crossing
+  double seconds = 0;
+  double cost_before = 0, cost_after = 0;  ///< on the optimiser's samples (its model)
+  Index waypoints_before = 0, waypoints_after = 0;
+  bool stopped_by_time = false;
+  size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
+  size_t screened = 0;              ///< proposals that passed the coarse screen
+  std::vector<OptimiseTrace> trace;  ///< about 50 points over the run
+};
+
+/// Optimises `in` on `surface` for `tool`, writing the result to `out` (in is not
+/// modified; out may not alias in). Waypoint normals of the result are the surface's.
+///
+/// Fold-backs and crossings: the turning angle at waypoint i is the angle between
+/// w_i - w_i-1 and w_i+1 - w_i. A move is rejected if it makes the angle at any waypoint
+/// exceed max(fold_angle_deg, that waypoint's angle in the refined input), or if one of
+/// its two edges then crosses another path edge near it (projected on the tangent plane
+/// of the moved waypoint) where it did not before. So the skeleton's own sharp corners
+/// (its leaves) may stay, but no new ones and no new self-crossings appear.
+///
+/// Errors: Code::invalid_argument (bad tool or parameters, a path unusable for
+/// evaluate_coverage), Code::cancelled (progress returned false; out is then the path
+/// as optimised so far, still valid).
+Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& params, Path& out,
+                     OptimiseReport* report = nullptr);
+
+/// Splits every path edge longer than max_length into equal parts, the new waypoints
+/// put on the surface (closest point, surface normal; facet/corner = kNone).
+Path refine_path(const Surface& surface, const Path& path, double max_length);
+
+/// The spacing relaxation of optimise_path() on its own (see OptimiseParams).
+Path relax_path_spacing(const Surface& surface, const Path& path, const Tool& tool, int iterations, double spacing,
+                        double smoothing);
+
+/// Area-uniform samples thinned to an even spread (see OptimiseParams::even_samples).
+void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out);
+
+
+// [SECTION] Plan: the whole pipeline in one call
+/// Automatic choice of the remeshing edge length L (PlanParams::edge_length = 0).
+///
+/// The search, in two steps:
+///  1. Bracketing on the skeleton's own coverage: for L = rho r, the skeleton's uncovered
+///     rate U(rho) grows and its overlap rate O(rho) shrinks with rho (coarser mesh, fewer
+///     and wider-spaced path lines), so g(rho) = U - O is monotone. Bisection on
+///     [min_rel, max_rel] finds the crossing rho* where U = O (the paper's rule of thumb,
+///     Sec. IV Step 1), each step a skeleton and an evaluation with `samples` points.
+///  2. Refinement by the optimiser: the meshes at rho*, and the next `finer` distinct
+///     meshes below it (the optimiser removes overlap more easily than it closes gaps),
+///     each get a short optimisation of `trial_fraction` of the iteration budget; the one
+///     with the lowest Cost on the optimiser's samples wins and is optimised further.
+struct ResolutionParams {
+  double min_rel = 2.5, max_rel = 12;  ///< bracket of L / r
+  int bisection_steps = 9;
+  size_t samples = 5000;               ///< for the skeleton evaluations of step 1
+  int finer = 1;                       ///< candidate meshes finer than the crossing
+  double rel_step = 0.92;              ///< factor between candidate edge lengths
+  double trial_fraction = 0.15;        ///< of the optimiser's budget, per candidate
+};
+
+/// One edge length tried by the search.
+struct ResolutionTrial {
+  double edge_length = 0;   ///< L (m)
+  Index faces = 0;          ///< of the mesh at L
+  double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
+  double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
+};
+
+struct PlanParams {
+  Tool tool;
+  /// Remeshing edge length L in metres (mesh units); 0 = automatic (see ResolutionParams).
+  double edge_length = 0;
+  ResolutionParams resolution;
+  SkeletonStrategy strategy = SkeletonStrategy::aligned;
+  Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
+  OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
+  /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
+  /// resolution search's samples and the final evaluation's samples, each through its own
+  /// derived seed, so they are independent of each other. Same seed -> same result.
+  uint64_t seed = 1;
+  size_t eval_samples = 100000;   ///< N of the final, fresh evaluation
+  /// Remeshing of mesh surfaces (MeshSurface); its target edge length is set by the plan.
+  RemeshParams remesh;
+  /// Edge of the fine mesh of the target surface in PlanResult::surface_mesh, relative to
+  /// r (analytic surfaces; a MeshSurface gives its own mesh).
+  double surface_mesh_rel = 0.5;
+  /// Progress: stages "resolution", "remesh", "skeleton", "optimise", "evaluate" with a
+  /// fraction in [0, 1]; returning false cancels (Code::cancelled).
+  ProgressFn progress;
+};
+
+/// Wall-clock seconds per stage (the paper's Table I: remeshing, subdivision, skeleton,
+/// optimisation), plus the resolution search and the final evaluation.
+struct PlanTimings {
+  double resolution = 0, remesh = 0, subdivide = 0, skeleton = 0, optimise = 0, evaluate = 0, total = 0;
+};
+
+struct PlanResult {
+  Path path;                 ///< the optimised path (surface normals)
+  Path skeleton;             ///< the coverage skeleton before optimisation
+  Mesh mesh;                 ///< the remeshed surface the skeleton was built on
+  Mesh surface_mesh;         ///< a fine mesh of the target surface (for pictures)
+  EvalResult eval;           ///< fresh evaluation of `path` (N = eval_samples, eval_seed)
+  EvalResult skeleton_eval;  ///< the same evaluation of `skeleton`
+  double edge_length = 0;    ///< the L used (m)
+  std::vector<ResolutionTrial> resolution;  ///< the search's trials (empty for a fixed L)
+  SkeletonInfo skeleton_info;
+  OptimiseReport optimise;
+  PlanTimings timings;
+  uint64_t optimise_seed = 0, eval_seed = 0;  ///< the derived seeds used
+};
+
+/// surface -> mesh at edge L (Surface::tessellate for analytic surfaces; remesh() of the
+/// mesh for a MeshSurface) -> coverage skeleton (waypoints projected on the surface) ->
+/// optimise_path() -> evaluate_coverage() with eval_samples fresh samples.
+/// Deterministic for a given seed when the optimiser runs on its iteration budget (the
+/// default); a time budget (optimise.time_limit) is not.
+/// Errors: Code::invalid_argument (parameters), the stages' own errors (named), and
+/// Code::cancelled from the progress callback.
+Status plan_path(const Surface& surface, const PlanParams& params, PlanResult& result);
+
+/// The seeds plan_path() derives from PlanParams::seed (exposed for tests and tools).
+uint64_t plan_optimise_seed(uint64_t seed);
+uint64_t plan_eval_seed(uint64_t seed);
+uint64_t plan_search_seed(uint64_t seed);
 
 }  // namespace nuc
 
@@ -3430,6 +3843,1156 @@ Status write_mesh(const std::string& path, const Mesh& m, const WriteParams& par
 }
 
 }  // namespace nuc
+// ---- 30_remesh.hpp (implementation) ----------------------------------------
+namespace nuc {
+namespace detail {
+
+// Triangle half-edge mesh used while remeshing. Face f owns half-edges 3f, 3f+1, 3f+2
+// (corner i to corner i+1), so next/prev/face are arithmetic and only `corner` (source
+// vertex) and `opp` (twin, kNone on a boundary) are stored. A dead face has
+// corner[3f] == kNone; dead faces and vertices are compacted after each collapse pass.
+// Invariant: vout[v] of a boundary vertex is its outgoing boundary half-edge, so a
+// counter-clockwise sweep h -> opp(prev(h)) from vout visits its whole fan.
+class Remesher {
+ public:
+  enum : uint8_t { kCorner = 1, kFeature = 2, kBoundary = 4, kDead = 8 };
+
+  // evolving mesh, per vertex
+  std::vector<Vec3> P;
+  std::vector<Index> vout, val;
+  // smooth vertex: an input triangle near it (search hint); non-corner feature vertex: its
+  // polyline; corner: its input vertex id
+  std::vector<Index> vhint;
+  std::vector<double> vt;          // feature vertex: arc-length parameter on its polyline
+  std::vector<uint8_t> vflag;
+  // per half-edge
+  std::vector<Index> corner, opp;
+  std::vector<Index> hline;        // polyline id of a feature/boundary edge, else kNone
+  // per face: its patch (input region bounded by features)
+  std::vector<Index> fpatch;
+
+  // input reference: triangles by patch, one search tree per patch
+  std::vector<Index> tri_patch, tri_local, patch_first, patch_tris;
+  std::vector<TriangleTree> trees;     // per patch, built when first needed (fallback)
+  std::vector<char> tree_built;
+  std::vector<Vec3> in_pts;
+  std::vector<Index> in_corner, in_nb;  // input corners; triangle across each edge within the patch
+  std::vector<Index> in_vstart, in_vtris;  // input half-edges by source vertex (compressed rows)
+  // polylines: ordered points with cumulative arc length
+  struct Line { Index first = 0, count = 0; bool closed = false; Index v_begin = kNone, v_end = kNone; double length = 0; };
+  std::vector<Line> lines;
+  std::vector<Vec3> line_pts;
+  std::vector<double> line_cum;
+
+  // scratch (reused: no per-operation allocation)
+  std::vector<uint32_t> stamp;
+  uint32_t stamp_id = 0;
+  std::vector<Vec3> acc_c, acc_n;
+  std::vector<double> acc_w;
+  std::vector<Index> line_nverts;   // non-corner mesh vertices on each polyline
+  struct OnLine { Index line; double t; Index v; };
+  std::vector<OnLine> on_line_;
+
+  double L = 1, high2 = 1, low2 = 1;
+  bool project = true;
+  size_t face_limit = 0;
+  size_t n_split = 0, n_collapse = 0, n_flip = 0;
+
+  static Index nxt(Index h) { return (h % 3 == 2) ? h - 2 : h + 1; }
+  static Index prv(Index h) { return (h % 3 == 0) ? h + 2 : h - 1; }
+  Index to(Index h) const { return corner[nxt(h)]; }
+  Index num_faces() const { return Index(corner.size() / 3); }
+  bool face_dead(Index f) const { return corner[3 * f] == kNone; }
+  bool is_bnd(Index v) const { return (vflag[v] & kBoundary) != 0; }
+
+  // Neighbours of v in counter-clockwise order.
+  template <class F> void for_neighbours(Index v, F&& f) const {
+    const Index start = vout[v];
+    Index h = start;
+    for (;;) {
+      f(corner[nxt(h)]);
+      const Index p = prv(h);
+      const Index o = opp[p];
+      if (o == kNone) { f(corner[p]); return; }
+      h = o;
+      if (h == start) return;
+    }
+  }
+  // Outgoing half-edges of v, counter-clockwise.
+  template <class F> void for_outgoing(Index v, F&& f) const {
+    const Index start = vout[v];
+    Index h = start;
+    for (;;) {
+      f(h);
+      const Index o = opp[prv(h)];
+      if (o == kNone) return;
+      h = o;
+      if (h == start) return;
+    }
+  }
+  // Sets vout[v] from any live outgoing half-edge h, rotating clockwise to the boundary.
+  void fix_out(Index v, Index h) {
+    const Index start = h;
+    while (opp[h] != kNone) {
+      h = nxt(opp[h]);
+      if (h == start) break;
+    }
+    vout[v] = h;
+  }
+
+  // ---- input ------------------------------------------------------------------------
+  // Fan-triangulates `m` into the half-edge arrays, dropping vertices no face uses (the
+  // others keep their order). in_pts / in_vstart / in_vtris stay as the input reference.
+  Status build(const Mesh& m) {
+    std::vector<Index>& vmap = vmap_;
+    vmap.assign(size_t(m.num_vertices()), kNone);
+    size_t ntri = 0;
+    for (Index f = 0; f < m.num_faces(); ++f) {
+      ntri += size_t(m.face_size(f) - 2);
+      for (Index i = 0; i < m.face_size(f); ++i) vmap[m.face_vertex(f, i)] = 0;
+    }
+    Index nv = 0;
+    in_pts.clear();
+    in_pts.reserve(m.positions.size());
+    for (Index v = 0; v < m.num_vertices(); ++v)
+      if (vmap[v] == 0) { vmap[v] = nv++; in_pts.push_back(m.positions[v]); }
+    corner.resize(3 * ntri);
+    Index* c = corner.data();
+    for (Index f = 0; f < m.num_faces(); ++f) {
+      const Index* fi = m.face_begin(f);
+      for (Index i = 1; i + 1 < m.face_size(f); ++i) { *c++ = vmap[fi[0]]; *c++ = vmap[fi[i]]; *c++ = vmap[fi[i + 1]]; }
+    }
+    P = in_pts;
+    opp.assign(corner.size(), kNone);
+    hline.assign(corner.size(), kNone);
+    // outgoing half-edges bucketed by source vertex (kept: the projection walks use it)
+    std::vector<Index>& start = in_vstart;
+    std::vector<Index>& he = in_vtris;
+    start.assign(size_t(nv) + 1, 0);
+    he.resize(corner.size());
+    for (Index v : corner) ++start[v + 1];
+    for (Index v = 0; v < nv; ++v) start[v + 1] += start[v];
+    {
+      std::vector<Index>& fill = fmap_;
+      fill.assign(start.begin(), start.end() - 1);
+      for (Index h = 0; h < Index(corner.size()); ++h) he[fill[corner[h]]++] = h;
+    }
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      if (opp[h] != kNone) continue;
+      const Index a = corner[h], b = to(h);
+      Index twin = kNone, twins = 0, same = 0;
+      for (Index k = start[b]; k < start[b + 1]; ++k)
+        if (to(he[k]) == a) { twin = he[k]; ++twins; }
+      for (Index k = start[a]; k < start[a + 1]; ++k)
+        if (he[k] != h && to(he[k]) == b) ++same;
+      if (twins + same > 1 || same > 0)
+        return error(Code::invalid_mesh, "remesh: edge (" + std::to_string(a) + ", " + std::to_string(b) +
+                                             ") is non-manifold or inconsistently oriented (triangle " +
+                                             std::to_string(h / 3) + ")");
+      if (twin != kNone) {
+        if (opp[twin] != kNone)
+          return error(Code::invalid_mesh, "remesh: edge (" + std::to_string(a) + ", " + std::to_string(b) + ") is non-manifold");
+        opp[h] = twin; opp[twin] = h;
+      }
+    }
+    vout.assign(size_t(nv), kNone);
+    val.assign(size_t(nv), 0);
+    vflag.assign(size_t(nv), 0);
+    for (Index v = 0; v < nv; ++v) {
+      if (start[v] == start[v + 1])
+        return error(Code::internal, "remesh: vertex " + std::to_string(v) + " is referenced by no face");
+      fix_out(v, he[start[v]]);
+      Index n = 0;
+      for_outgoing(v, [&](Index) { ++n; });
+      if (n != start[v + 1] - start[v])
+        return error(Code::invalid_mesh, "remesh: non-manifold vertex " + std::to_string(v) +
+                                             " (its faces form more than one fan)");
+      const bool b = opp[vout[v]] == kNone;
+      val[v] = n + (b ? 1 : 0);
+      if (b) vflag[v] |= kBoundary;
+    }
+    return Status::Ok();
+  }
+
+  // Feature edges, polylines, corners, patches and search trees over the input, which is
+  // still the current mesh at this point.
+  void setup_features(double feature_angle_deg, double corner_angle_deg, RemeshReport& rep) {
+    const Index nv = Index(P.size()), nf = num_faces();
+    const double pi = 3.14159265358979323846;
+    const double cos_feat = feature_angle_deg > 0 ? std::cos(feature_angle_deg * pi / 180) : -2.0;
+    const double cos_corner = std::cos(corner_angle_deg * pi / 180);
+    // unit face normals computed per edge: cheaper than touching a per-face array
+    auto fn = [&](Index f) {
+      return (P[corner[3 * f + 1]] - P[corner[3 * f]]).cross(P[corner[3 * f + 2]] - P[corner[3 * f]]).normalized();
+    };
+    // feature half-edges -> segments (one per undirected edge)
+    std::vector<Index> seg_h;  // a representative half-edge per segment
+    std::vector<char> is_feat(corner.size(), 0);
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      const Index o = opp[h];
+      if (o != kNone && o < h) continue;
+      bool feat = false;
+      if (o == kNone) { feat = true; ++rep.boundary_edges; }
+      else if (cos_feat > -2 && fn(h / 3).dot(fn(o / 3)) < cos_feat) { feat = true; ++rep.feature_edges; }
+      if (!feat) continue;
+      is_feat[h] = 1;
+      if (o != kNone) is_feat[o] = 1;
+      seg_h.push_back(h);
+    }
+    const Index ns = Index(seg_h.size());
+    // vertex -> incident segments (compressed rows)
+    std::vector<Index> vs_start(size_t(nv) + 1, 0), vs(2 * size_t(ns));
+    for (Index s = 0; s < ns; ++s) { ++vs_start[corner[seg_h[s]] + 1]; ++vs_start[to(seg_h[s]) + 1]; }
+    for (Index v = 0; v < nv; ++v) vs_start[v + 1] += vs_start[v];
+    {
+      std::vector<Index> fill(vs_start.begin(), vs_start.end() - 1);
+      for (Index s = 0; s < ns; ++s) { vs[fill[corner[seg_h[s]]]++] = s; vs[fill[to(seg_h[s])]++] = s; }
+    }
+    auto other = [&](Index s, Index v) { const Index a = corner[seg_h[s]]; return a == v ? to(seg_h[s]) : a; };
+    for (Index v = 0; v < nv; ++v) {
+      const Index deg = vs_start[v + 1] - vs_start[v];
+      if (deg == 0) continue;
+      vflag[v] |= kFeature;
+      bool c = deg != 2;
+      if (!c) {
+        const Vec3 d1 = (P[v] - P[other(vs[vs_start[v]], v)]).normalized();
+        const Vec3 d2 = (P[other(vs[vs_start[v] + 1], v)] - P[v]).normalized();
+        c = d1.dot(d2) < cos_corner;
+      }
+      if (c) { vflag[v] |= kCorner; ++rep.corners; }
+    }
+    // chains between corners, then closed loops without corners
+    vt.assign(size_t(nv), 0.0);
+    vhint.assign(size_t(nv), kNone);
+    std::vector<char> seg_done(size_t(ns), 0);
+    auto trace = [&](Index v0, Index s0, bool closed) {
+      Line ln;
+      ln.first = Index(line_pts.size());
+      ln.closed = closed;
+      ln.v_begin = v0;
+      const Index id = Index(lines.size());
+      Index v = v0, s = s0;
+      double cum = 0;
+      line_pts.push_back(P[v0]); line_cum.push_back(0);
+      for (;;) {
+        seg_done[s] = 1;
+        const Index h = seg_h[s];
+        hline[h] = id;
+        if (opp[h] != kNone) hline[opp[h]] = id;
+        const Index w = other(s, v);
+        cum += (P[w] - P[v]).norm();
+        line_pts.push_back(P[w]); line_cum.push_back(cum);
+        v = w;
+        if (v == v0 || (vflag[v] & kCorner)) break;
+        vhint[v] = id; vt[v] = cum;
+        Index next = kNone;
+        for (Index k = vs_start[v]; k < vs_start[v + 1]; ++k)
+          if (!seg_done[vs[k]]) { next = vs[k]; break; }
+        if (next == kNone) break;  // cannot happen: a non-corner has two segments
+        s = next;
+      }
+      ln.v_end = v;
+      ln.count = Index(line_pts.size()) - ln.first;
+      ln.length = cum;
+      lines.push_back(ln);
+    };
+    for (Index v = 0; v < nv; ++v)
+      if (vflag[v] & kCorner)
+        for (Index k = vs_start[v]; k < vs_start[v + 1]; ++k)
+          if (!seg_done[vs[k]]) trace(v, vs[k], false);
+    for (Index s = 0; s < ns; ++s)
+      if (!seg_done[s]) {
+        const Index v0 = corner[seg_h[s]];
+        vhint[v0] = Index(lines.size()); vt[v0] = 0;
+        trace(v0, s, true);
+      }
+    for (Index v = 0; v < nv; ++v)
+      if (vflag[v] & kCorner) vhint[v] = v;
+    rep.polylines = Index(lines.size());
+    line_nverts.assign(lines.size(), 0);
+    for (Index v = 0; v < nv; ++v)
+      if ((vflag[v] & kFeature) && !(vflag[v] & kCorner)) ++line_nverts[vhint[v]];
+    // patches: faces connected through non-feature edges
+    fpatch.assign(size_t(nf), kNone);
+    Index np = 0;
+    std::vector<Index> queue;
+    for (Index f0 = 0; f0 < nf; ++f0) {
+      if (fpatch[f0] != kNone) continue;
+      fpatch[f0] = np;
+      queue.assign(1, f0);
+      for (size_t qi = 0; qi < queue.size(); ++qi)
+        for (int k = 0; k < 3; ++k) {
+          const Index h = 3 * queue[qi] + k;
+          if (is_feat[h] || opp[h] == kNone) continue;
+          const Index g = opp[h] / 3;
+          if (fpatch[g] == kNone) { fpatch[g] = np; queue.push_back(g); }
+        }
+      ++np;
+    }
+    rep.patches = np;
+    tri_patch = fpatch;
+    patch_first.assign(size_t(np) + 1, 0);
+    for (Index f = 0; f < nf; ++f) ++patch_first[fpatch[f] + 1];
+    for (Index p = 0; p < np; ++p) patch_first[p + 1] += patch_first[p];
+    patch_tris.resize(size_t(nf));
+    tri_local.resize(size_t(nf));
+    {
+      std::vector<Index> fill(patch_first.begin(), patch_first.end() - 1);
+      for (Index f = 0; f < nf; ++f) {
+        const Index p = fpatch[f];
+        tri_local[f] = fill[p] - patch_first[p];
+        patch_tris[fill[p]++] = f;
+      }
+    }
+    trees.resize(size_t(np));
+    tree_built.assign(size_t(np), 0);
+    // a copy of the input for walks: corners, positions, neighbours inside the patch
+    in_corner = corner;
+    in_nb.resize(corner.size());
+    for (Index h = 0; h < Index(corner.size()); ++h)
+      in_nb[h] = (opp[h] == kNone || is_feat[h]) ? kNone : opp[h] / 3;
+    // smooth vertices: hint = an incident input triangle
+    for (Index v = 0; v < nv; ++v)
+      if (!(vflag[v] & kFeature)) vhint[v] = vout[v] / 3;
+  }
+
+  // ---- polylines by arc length -------------------------------------------------------
+  Vec3 line_eval(Index id, double t) const {
+    const Line& ln = lines[id];
+    if (ln.closed) {
+      t = std::fmod(t, ln.length);
+      if (t < 0) t += ln.length;
+    } else {
+      t = std::min(std::max(t, 0.0), ln.length);
+    }
+    const double* cum = line_cum.data() + ln.first;
+    Index k = Index(std::upper_bound(cum, cum + ln.count, t) - cum) - 1;  // segment [k, k+1]
+    k = std::min(std::max(k, Index(0)), ln.count - 2);
+    const double len = cum[k + 1] - cum[k];
+    const double u = len > 0 ? (t - cum[k]) / len : 0.0;
+    return (1 - u) * line_pts[ln.first + k] + u * line_pts[ln.first + k + 1];
+  }
+  // Parameter of vertex v on line `id`, as seen from parameter `near` (for corners at the
+  // ends of a line and for the seam of a closed line).
+  double param_on(Index v, Index id, double near) const {
+    const Line& ln = lines[id];
+    if (vflag[v] & kCorner) {
+      if (ln.v_begin == ln.v_end || ln.closed) return near < 0.5 * ln.length ? 0.0 : ln.length;
+      return vhint[v] == ln.v_begin ? 0.0 : ln.length;
+    }
+    double t = vt[v];
+    if (ln.closed) {
+      if (t - near > 0.5 * ln.length) t -= ln.length;
+      else if (near - t > 0.5 * ln.length) t += ln.length;
+    }
+    return t;
+  }
+  double wrap(Index id, double t) const {
+    const Line& ln = lines[id];
+    if (!ln.closed) return std::min(std::max(t, 0.0), ln.length);
+    t = std::fmod(t, ln.length);
+    return t < 0 ? t + ln.length : t;
+  }
+
+  // ---- projection onto the input patch ----------------------------------------------
+  const TriangleTree& patch_tree(Index p) {
+    if (!tree_built[p]) {
+      std::vector<Index> local;
+      std::vector<Vec3> lp;
+      std::vector<std::array<Index, 3>> lt;
+      std::vector<std::pair<Index, Index>> ids;  // (input vertex, local id), sorted
+      for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k)
+        for (int i = 0; i < 3; ++i) ids.push_back({in_corner[3 * patch_tris[k] + i], 0});
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (size_t i = 0; i < ids.size(); ++i) { ids[i].second = Index(i); lp.push_back(in_pts[ids[i].first]); }
+      for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k) {
+        std::array<Index, 3> t;
+        for (int i = 0; i < 3; ++i) {
+          const Index v = in_corner[3 * patch_tris[k] + i];
+          t[i] = std::lower_bound(ids.begin(), ids.end(), std::make_pair(v, Index(-1)))->second;
+        }
+        lt.push_back(t);
+      }
+      trees[p].build(lp, lt);
+      tree_built[p] = 1;
+    }
+    return trees[p];
+  }
+
+  // Closest point to q on the input patch of triangle t, found by walking from t to
+  // neighbours (across the edge or around the vertex holding the current foot point)
+  // while the distance drops: a vertex moves less than about L per step, so this takes
+  // one to a few triangle tests. Falls back to the patch's search tree after many steps.
+  Vec3 project_walk(const Vec3& q, Index& t) {
+    Vec3 bc;
+    const Index* c = &in_corner[3 * t];
+    Vec3 best = closest_point_on_triangle(q, in_pts[c[0]], in_pts[c[1]], in_pts[c[2]], &bc);
+    double d2 = (best - q).squaredNorm();
+    for (int step = 0; step < 48; ++step) {
+      const int zeros = (bc[0] == 0) + (bc[1] == 0) + (bc[2] == 0);
+      if (zeros == 0) return best;  // inside the triangle: a local minimum
+      Index next = kNone;
+      Vec3 next_p, next_bc;
+      double next_d2 = d2;
+      auto test = [&](Index u) {
+        if (u == kNone || u == t) return;
+        const Index* cu = &in_corner[3 * u];
+        Vec3 b;
+        const Vec3 p = closest_point_on_triangle(q, in_pts[cu[0]], in_pts[cu[1]], in_pts[cu[2]], &b);
+        const double e2 = (p - q).squaredNorm();
+        if (e2 < next_d2 || (e2 == next_d2 && next != kNone && u < next)) { next = u; next_p = p; next_bc = b; next_d2 = e2; }
+      };
+      if (zeros == 1) {
+        const int k = bc[0] == 0 ? 0 : bc[1] == 0 ? 1 : 2;  // foot on the edge opposite corner k
+        test(in_nb[3 * t + (k + 1) % 3]);
+      } else {
+        const int k = bc[0] != 0 ? 0 : bc[1] != 0 ? 1 : 2;  // foot at corner k
+        const Index v = in_corner[3 * t + k];
+        const Index patch = tri_patch[t];
+        for (Index i = in_vstart[v]; i < in_vstart[v + 1]; ++i)
+          if (tri_patch[in_vtris[i] / 3] == patch) test(in_vtris[i] / 3);
+      }
+      if (next == kNone || !(next_d2 < d2)) return best;
+      t = next; best = next_p; bc = next_bc; d2 = next_d2;
+    }
+    // long walk: let the tree decide, with the walk's distance as the bound
+    const Index p = tri_patch[t];
+    const TriangleTree::Hit hit = patch_tree(p).closest(q, d2);
+    if (hit.tri != kNone) { t = patch_tris[patch_first[p] + hit.tri]; return hit.point; }
+    return best;
+  }
+
+  void project_surface(Index v) { P[v] = project_walk(P[v], vhint[v]); }
+
+  // ---- local operations --------------------------------------------------------------
+  Index new_vertex(const Vec3& p, uint8_t flag, Index hint, double t, Index valence) {
+    P.push_back(p); vout.push_back(kNone); val.push_back(valence); vflag.push_back(flag);
+    vhint.push_back(hint); vt.push_back(t);
+    return Index(P.size()) - 1;
+  }
+  Index new_face(Index a, Index b, Index c, Index patch) {
+    corner.push_back(a); corner.push_back(b); corner.push_back(c);
+    opp.insert(opp.end(), 3, kNone);
+    hline.insert(hline.end(), 3, kNone);
+    fpatch.push_back(patch);
+    return Index(fpatch.size()) - 1;
+  }
+
+  // Splits the edge of half-edge h (a->b) at its midpoint (on the polyline for features).
+  void split(Index h) {
+    const Index o = opp[h];
+    const Index h1 = nxt(h), h2 = nxt(h1);
+    const Index a = corner[h], b = corner[h1], c = corner[h2];
+    const Index line = hline[h];
+    Vec3 pos;
+    uint8_t flag = o == kNone ? kBoundary : 0;
+    Index hint;
+    double t = 0;
+    if (line != kNone) {
+      const Index ref = (vflag[a] & kCorner) ? b : a;
+      const double tr = (vflag[ref] & kCorner) ? 0.5 * lines[line].length : vt[ref];
+      const double ta = param_on(a, line, tr), tb = param_on(b, line, ta);
+      t = wrap(line, 0.5 * (ta + tb));
+      pos = line_eval(line, t);
+      flag |= kFeature;
+      hint = line;
+      ++line_nverts[line];
+    } else {
+      pos = 0.5 * (P[a] + P[b]);
+      const Index d_opp = o == kNone ? kNone : corner[prv(o)];
+      if (!(vflag[a] & kFeature)) hint = vhint[a];
+      else if (!(vflag[b] & kFeature)) hint = vhint[b];
+      else if (!(vflag[c] & kFeature)) hint = vhint[c];  // a smooth vertex's faces are all in its patch
+      else if (d_opp != kNone && !(vflag[d_opp] & kFeature)) hint = vhint[d_opp];
+      else {
+        // everything around is on polylines: find the triangle under the midpoint by the patch tree
+        const Index p = fpatch[h / 3];
+        const TriangleTree::Hit hit = patch_tree(p).closest(pos);
+        hint = hit.tri != kNone ? patch_tris[patch_first[p] + hit.tri] : patch_tris[patch_first[p]];
+      }
+      // onto the surface at once: on a tight curve the chord midpoint lies deep inside,
+      // where later tests would see the wrong shape. Not if the foot is far from the chord
+      // (an edge across a gap): the halves must get shorter, or splitting never ends.
+      if (project) {
+        Index hint2 = hint;
+        const Vec3 foot = project_walk(pos, hint2);
+        if ((foot - pos).squaredNorm() < 0.0625 * (P[a] - P[b]).squaredNorm()) { pos = foot; hint = hint2; }
+      }
+    }
+    const Index m = new_vertex(pos, flag, hint, t, o == kNone ? 3 : 4);
+    const Index g = new_face(m, b, c, fpatch[h / 3]);
+    const Index g0 = 3 * g, g1 = g0 + 1, g2 = g0 + 2;
+    corner[h1] = m;
+    const Index oh1 = opp[h1];
+    opp[g1] = oh1; if (oh1 != kNone) opp[oh1] = g1;
+    hline[g1] = hline[h1];
+    opp[h1] = g2; opp[g2] = h1; hline[h1] = kNone;
+    hline[g0] = line;
+    if (vout[b] == h1) vout[b] = g1;
+    ++val[c];
+    if (o != kNone) {
+      const Index o1 = nxt(o), o2 = nxt(o1);
+      const Index d = corner[o2];
+      const Index k = new_face(m, a, d, fpatch[o / 3]);
+      const Index k0 = 3 * k, k1 = k0 + 1, k2 = k0 + 2;
+      corner[o1] = m;
+      const Index oo1 = opp[o1];
+      opp[k1] = oo1; if (oo1 != kNone) opp[oo1] = k1;
+      hline[k1] = hline[o1];
+      opp[o1] = k2; opp[k2] = o1; hline[o1] = kNone;
+      opp[h] = k0; opp[k0] = h; hline[k0] = line;
+      opp[o] = g0; opp[g0] = o;
+      if (vout[a] == o1) vout[a] = k1;
+      ++val[d];
+    }
+    vout[m] = g0;
+    ++n_split;
+  }
+
+  // Checks whether the edge of h (in face fl; the twin face fr may be missing) may be
+  // collapsed, removing v0 (the source of h if rm_src, else its target) into v1, which
+  // moves to pnew (move_v1) or stays.
+  bool collapse_ok(Index h, bool rm_src, const Vec3& pnew, bool move_v1) {
+    const Index v0 = rm_src ? corner[h] : to(h), v1 = rm_src ? to(h) : corner[h];
+    const uint8_t f0 = vflag[v0];
+    if (f0 & kCorner) return false;
+    if ((f0 & kFeature) && hline[h] == kNone) return false;   // a feature vertex slides along its line only
+    // On a polyline the count decides: collapse only if the chain's uniform spacing gets
+    // closer to L (relaxation then resamples the chain evenly). A lone length test would
+    // leave chains at half length, as merging two short edges makes one long one.
+    const Index line = (f0 & kFeature) ? vhint[v0] : kNone;
+    if (line != kNone) {
+      const Index edges = line_nverts[line] + (lines[line].closed ? 0 : 1);
+      if (edges - 1 < (lines[line].closed ? 3 : 1)) return false;
+      const double now = lines[line].length / (double(edges) * L), after = lines[line].length / (double(edges - 1) * L);
+      if (std::max(after, 1 / after) >= std::max(now, 1 / now)) return false;
+    }
+    const Index o = opp[h];
+    if ((f0 & kBoundary) && (vflag[v1] & kBoundary) && o != kNone) return false;
+    const Index h1 = nxt(h), h2 = nxt(h1);
+    const Index vl = corner[h2];
+    if (opp[h1] == kNone && opp[h2] == kNone) return false;           // lone triangle
+    if (hline[h1] != kNone && hline[h2] != kNone) return false;       // would merge two polyline edges
+    if (val[vl] - 1 < (is_bnd(vl) ? 2 : 3)) return false;
+    Index vr = kNone;
+    if (o != kNone) {
+      const Index o1 = nxt(o), o2 = nxt(o1);
+      vr = corner[o2];
+      if (vr == vl) return false;
+      if (opp[o1] == kNone && opp[o2] == kNone) return false;
+      if (hline[o1] != kNone && hline[o2] != kNone) return false;
+      if (val[vr] - 1 < (is_bnd(vr) ? 2 : 3)) return false;
+    }
+    const Index merged = val[v0] + val[v1] - (o == kNone ? 3 : 4);
+    if (merged < (is_bnd(v1) ? 2 : 3)) return false;
+    // link condition: the only common neighbours of v0 and v1 are vl and vr
+    if (stamp.size() < P.size()) stamp.resize(P.size() + P.size() / 2, 0u);
+    if (++stamp_id == 0) { std::fill(stamp.begin(), stamp.end(), 0u); stamp_id = 1; }
+    bool ok = true;
+    for_neighbours(v0, [&](Index n) {
+      stamp[n] = stamp_id;
+      if (n == v1) return;
+      const double d2 = (pnew - P[n]).squaredNorm();
+      // the next vertex along the polyline may come closer to 2L: resampling evens it out
+      const bool along = line != kNone && (vflag[n] & kFeature) && ((vflag[n] & kCorner) || vhint[n] == line);
+      if (d2 > (along ? 4 * L * L : high2)) ok = false;
+    });
+    if (!ok) return false;
+    for_neighbours(v1, [&](Index n) {
+      if (stamp[n] == stamp_id && n != vl && n != vr && n != v0) ok = false;
+      if (move_v1 && n != v0 && (pnew - P[n]).squaredNorm() > high2) ok = false;
+    });
+    if (!ok) return false;
+    // no face may turn by 60 degrees or more (folds, slivers)
+    const Index fl = h / 3, fr = o == kNone ? kNone : o / 3;
+    auto fan_ok = [&](Index v) {
+      bool good = true;
+      for_outgoing(v, [&](Index g) {
+        const Index f = g / 3;
+        if (!good || f == fl || f == fr) return;
+        const Vec3& p1 = P[corner[nxt(g)]];
+        const Vec3& p2 = P[corner[prv(g)]];
+        const Vec3 nold = (p1 - P[v]).cross(p2 - P[v]);
+        const Vec3 nnew = (p1 - pnew).cross(p2 - pnew);
+        const double d = nold.dot(nnew);
+        if (!(d > 0) || d * d < 0.25 * nold.squaredNorm() * nnew.squaredNorm()) good = false;  // turns >= 60 deg
+      });
+      return good;
+    };
+    if (!fan_ok(v0)) return false;
+    if (move_v1 && !fan_ok(v1)) return false;
+    return true;
+  }
+
+  void collapse(Index h, bool rm_src, const Vec3& pnew) {
+    const Index v0 = rm_src ? corner[h] : to(h), v1 = rm_src ? to(h) : corner[h];
+    const Index o = opp[h];
+    const Index h1 = nxt(h), h2 = nxt(h1);
+    const Index vl = corner[h2];
+    const Index vr = o == kNone ? kNone : corner[prv(o)];
+    for_outgoing(v0, [&](Index g) { corner[g] = v1; });
+    // a removed face's two other edges become one: link their outer twins
+    Index cand[8];
+    int nc = 0;
+    auto glue = [&](Index e1, Index e2) {
+      const Index a = opp[e1], b = opp[e2];
+      const Index line = hline[e1] != kNone ? hline[e1] : hline[e2];
+      if (a != kNone) { opp[a] = b; hline[a] = line; cand[nc++] = a; cand[nc++] = nxt(a); }
+      if (b != kNone) { opp[b] = a; hline[b] = line; cand[nc++] = b; cand[nc++] = nxt(b); }
+    };
+    glue(h1, h2);
+    if (o != kNone) glue(nxt(o), prv(o));
+    const Index fl = h / 3;
+    corner[3 * fl] = corner[3 * fl + 1] = corner[3 * fl + 2] = kNone;
+    if (o != kNone) { const Index fr = o / 3; corner[3 * fr] = corner[3 * fr + 1] = corner[3 * fr + 2] = kNone; }
+    val[v1] = val[v0] + val[v1] - (o == kNone ? 3 : 4);
+    --val[vl];
+    if (vr != kNone) --val[vr];
+    // new outgoing half-edges: the surviving twins (or their successors) start at v1, vl, vr
+    auto refix = [&](Index x) {
+      for (int i = 0; i < nc; ++i)
+        if (corner[cand[i]] == x) { fix_out(x, cand[i]); return; }
+    };
+    refix(v1); refix(vl);
+    if (vr != kNone) refix(vr);
+    if (vflag[v0] & kFeature) --line_nverts[vhint[v0]];
+    P[v1] = pnew;
+    vflag[v0] = kDead;
+    vout[v0] = kNone;
+    ++n_collapse;
+  }
+
+  // Squared sine of the smallest angle of triangle (a, b, c): the smallest angle faces the
+  // shortest edge, so sin^2 = |cross|^2 / (product of the two longer squared edges).
+  static double min_sin2(const Vec3& a, const Vec3& b, const Vec3& c) {
+    const double e0 = (b - c).squaredNorm(), e1 = (c - a).squaredNorm(), e2 = (a - b).squaredNorm();
+    const double cr = (b - a).cross(c - a).squaredNorm();
+    const double lo = std::min(e0, std::min(e1, e2));
+    const double den = (e0 * e1 * e2) / (lo > 0 ? lo : 1);
+    return den > 0 ? cr / den : 0;
+  }
+
+  // Topological and geometric test for flipping the edge of h; `q_new` receives the
+  // quality (min_sin2) of the pair after the flip.
+  bool flip_ok(Index h, double& q_new) const {
+    const Index o = opp[h];
+    if (o == kNone || hline[h] != kNone) return false;
+    const Index a = corner[h], b = corner[nxt(h)], c = corner[prv(h)], d = corner[prv(o)];
+    if (c == d) return false;
+    if (val[a] - 1 < (is_bnd(a) ? 2 : 3) || val[b] - 1 < (is_bnd(b) ? 2 : 3)) return false;
+    const Vec3 &pa = P[a], &pb = P[b], &pc = P[c], &pd = P[d];
+    // both new triangles must face the way the old pair did
+    const Vec3 n = (pb - pa).cross(pc - pa) + (pa - pb).cross(pd - pb);
+    const Vec3 n1 = (pd - pa).cross(pc - pa), n2 = (pb - pd).cross(pc - pd);
+    if (!(n1.dot(n) > 0 && n2.dot(n) > 0 && n1.dot(n2) > 0)) return false;
+    q_new = std::min(min_sin2(pa, pd, pc), min_sin2(pd, pb, pc));
+    bool exists = false;
+    for_neighbours(c, [&](Index x) { if (x == d) exists = true; });
+    return !exists;
+  }
+  void flip(Index h) {
+    const Index o = opp[h];
+    const Index h1 = nxt(h), h2 = nxt(h1), o1 = nxt(o), o2 = nxt(o1);
+    const Index a = corner[h], b = corner[h1], c = corner[h2], d = corner[o2];
+    // old twins and lines of the four outer edges
+    const Index t_bc = opp[h1], t_ca = opp[h2], t_ad = opp[o1], t_db = opp[o2];
+    const Index l_bc = hline[h1], l_ca = hline[h2], l_ad = hline[o1], l_db = hline[o2];
+    // new faces: (d, c, a) on h, h1, h2 and (c, d, b) on o, o1, o2
+    corner[h] = d; corner[h1] = c; corner[h2] = a;
+    corner[o] = c; corner[o1] = d; corner[o2] = b;
+    auto link = [&](Index e, Index t, Index l) { opp[e] = t; hline[e] = l; if (t != kNone) opp[t] = e; };
+    link(h1, t_ca, l_ca);   // c->a
+    link(h2, t_ad, l_ad);   // a->d
+    link(o1, t_db, l_db);   // d->b
+    link(o2, t_bc, l_bc);   // b->c
+    auto remap = [&](Index v) {
+      Index& e = vout[v];
+      if (e == h) e = h2; else if (e == o) e = o2;
+      else if (e == h1) e = o2; else if (e == h2) e = h1;
+      else if (e == o1) e = h2; else if (e == o2) e = o1;
+    };
+    remap(a); remap(b); remap(c); remap(d);
+    --val[a]; --val[b]; ++val[c]; ++val[d];
+    ++n_flip;
+  }
+
+#ifdef NUC_REMESH_DEBUG
+  // Full consistency check (development aid): twins, corners, valences, boundary flags.
+  std::string check() const {
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      if (corner[h] == kNone) continue;
+      const Index o = opp[h];
+      if (o != kNone) {
+        if (corner[o] == kNone) return "twin in dead face h=" + std::to_string(h);
+        if (opp[o] != h) return "asymmetric twin h=" + std::to_string(h);
+        if (corner[o] != to(h) || to(o) != corner[h]) return "twin vertices h=" + std::to_string(h);
+        if (hline[o] != hline[h]) return "twin lines h=" + std::to_string(h);
+      }
+      if (corner[h] == to(h)) return "degenerate face " + std::to_string(h / 3);
+      if (h % 3 == 0) {
+        const double a2 = (P[corner[h + 1]] - P[corner[h]]).cross(P[corner[h + 2]] - P[corner[h]]).squaredNorm();
+        if (a2 < 1e-12 * L * L * L * L)
+          return "flat face " + std::to_string(h / 3) + " (" + std::to_string(corner[h]) + " " + std::to_string(corner[h + 1]) +
+                 " " + std::to_string(corner[h + 2]) + ") flags " + std::to_string(vflag[corner[h]]) + " " +
+                 std::to_string(vflag[corner[h + 1]]) + " " + std::to_string(vflag[corner[h + 2]]);
+      }
+    }
+    for (Index v = 0; v < Index(P.size()); ++v) {
+      if (vflag[v] & kDead) continue;
+      if (corner[vout[v]] != v) return "vout v=" + std::to_string(v);
+      Index n = 0;
+      for_neighbours(v, [&](Index) { ++n; });
+      if (n != val[v]) return "valence v=" + std::to_string(v) + " " + std::to_string(n) + " vs " + std::to_string(val[v]);
+      if (((vflag[v] & kBoundary) != 0) != (opp[vout[v]] == kNone)) return "boundary flag v=" + std::to_string(v);
+    }
+    return "";
+  }
+#endif
+
+  // ---- passes ------------------------------------------------------------------------
+  // Rounds: the long edges present at the start of a round are split at their midpoints,
+  // longest first (edges made by a split wait for the next round: re-splitting a fresh
+  // half or median at once grows needles). Slots are reused by splits, so the list holds
+  // vertex pairs.
+  struct LongEdge { double len2; Index a, b; };
+  std::vector<LongEdge> long_edges_;
+  Index find_halfedge(Index a, Index b) const {
+    Index found = kNone;
+    for_outgoing(a, [&](Index h) { if (to(h) == b) found = h; });
+    if (found == kNone) for_outgoing(b, [&](Index h) { if (to(h) == a) found = h; });
+    return found;
+  }
+  Status split_pass() {
+    for (int round = 0; round < 64; ++round) {
+      long_edges_.clear();
+      for (Index h = 0; h < Index(corner.size()); ++h) {
+        const Index o = opp[h];
+        if (o != kNone && o < h) continue;
+        const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
+        if (l2 > high2) long_edges_.push_back({l2, corner[h], to(h)});
+      }
+      if (long_edges_.empty()) break;
+      std::sort(long_edges_.begin(), long_edges_.end(), [](const LongEdge& x, const LongEdge& y) {
+        return x.len2 > y.len2 || (x.len2 == y.len2 && (x.a < y.a || (x.a == y.a && x.b < y.b)));
+      });
+      if (size_t(num_faces()) + 2 * long_edges_.size() > face_limit)
+        return error(Code::budget_exceeded, "remesh: more than " + std::to_string(face_limit) +
+                                                " faces while splitting (max_faces too small for this L)");
+      for (const LongEdge& e : long_edges_) {
+        const Index h = find_halfedge(e.a, e.b);
+        if (h != kNone) split(h);
+      }
+    }
+    return Status::Ok();
+  }
+
+  // |sum of face area vectors| / sum of their norms over the fan of v: 1 on a flat fan,
+  // smaller where the surface bends (tips, ridges, saddles).
+  double flatness(Index v) const {
+    Vec3 sum = Vec3::Zero();
+    double total = 0;
+    const Vec3 p = P[v];
+    for_outgoing(v, [&](Index h) {
+      const Vec3 n = (P[corner[nxt(h)]] - p).cross(P[corner[prv(h)]] - p);
+      sum += n;
+      total += n.norm();
+    });
+    return total > 0 ? sum.norm() / total : 1.0;
+  }
+  static constexpr double kCurvedGap = 0.03;  // flatness difference that counts as clearly more curved
+
+  void collapse_pass() {
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      if (corner[h] == kNone) { h += 2 - h % 3; continue; }
+      const Index o = opp[h];
+      if (o != kNone && o < h) continue;
+      const Index a = corner[h], b = to(h);
+      if ((P[a] - P[b]).squaredNorm() >= low2) continue;
+      const uint8_t fa = vflag[a], fb = vflag[b];
+      // two free vertices meet at the midpoint; otherwise a constrained one stays put
+      const bool free_a = !(fa & (kFeature | kCorner)), free_b = !(fb & (kFeature | kCorner));
+      // of two free vertices, a clearly more curved one (a tip, a ridge) stays put: a
+      // midpoint there would shave the shape; otherwise they meet at the midpoint
+      int keep = 0;  // +1: keep a, -1: keep b
+      if (free_a && free_b) {
+        const double fa_ = flatness(a), fb_ = flatness(b);
+        keep = fa_ + kCurvedGap < fb_ ? 1 : fb_ + kCurvedGap < fa_ ? -1 : 0;
+        if (keep == 0) {
+          Index hint = vhint[b];
+          Vec3 mid = 0.5 * (P[a] + P[b]);
+          if (project) mid = project_walk(mid, hint);
+          if (collapse_ok(h, true, mid, true)) { collapse(h, true, mid); vhint[b] = hint; continue; }
+        }
+      }
+      // remove the free one first, else the flatter one, else the one of lower valence
+      const bool rm_a_first = (free_a != free_b) ? free_a : keep != 0 ? keep < 0 : val[a] <= val[b];
+      if (collapse_ok(h, rm_a_first, rm_a_first ? P[b] : P[a], false)) {
+        collapse(h, rm_a_first, rm_a_first ? P[b] : P[a]);
+        continue;
+      }
+      if (collapse_ok(h, !rm_a_first, rm_a_first ? P[a] : P[b], false))
+        collapse(h, !rm_a_first, rm_a_first ? P[a] : P[b]);
+    }
+  }
+
+  // Flips towards valence 6 (4 on boundaries) unless that makes a triangle with an angle
+  // below both kFlipAngle and the pair's current smallest angle; a pair whose smallest
+  // angle is below kBadAngle is flipped whenever that raises it, whatever the valences.
+  void flip_pass() {
+    const double s_ok = std::pow(std::sin(kFlipAngle), 2), s_bad = std::pow(std::sin(kBadAngle), 2);
+    const Index nf = num_faces();
+    fq_.resize(size_t(nf));
+    for (Index f = 0; f < nf; ++f) fq_[f] = min_sin2(P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]);
+    auto target = [&](Index v) { return is_bnd(v) ? 4 : 6; };
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      const Index o = opp[h];
+      if (o == kNone || o < h || hline[h] != kNone) continue;
+      const Index a = corner[h], b = corner[nxt(h)], c = corner[prv(h)], d = corner[prv(o)];
+      const int da = val[a] - target(a), db = val[b] - target(b), dc = val[c] - target(c), dd = val[d] - target(d);
+      const int before = std::abs(da) + std::abs(db) + std::abs(dc) + std::abs(dd);
+      const int after = std::abs(da - 1) + std::abs(db - 1) + std::abs(dc + 1) + std::abs(dd + 1);
+      const double q_old = std::min(fq_[h / 3], fq_[o / 3]);
+      const bool valence_gain = after < before;
+      if (!valence_gain && !(q_old < s_bad)) continue;
+      double q_new = 0;
+      if (!flip_ok(h, q_new)) continue;
+      const bool go = valence_gain ? (q_new >= std::min(q_old, s_ok)) : (q_new > q_old * 1.1);
+      if (!go) continue;
+      flip(h);
+      fq_[h / 3] = min_sin2(P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]);
+      fq_[o / 3] = min_sin2(P[corner[o]], P[corner[nxt(o)]], P[corner[prv(o)]]);
+    }
+  }
+  std::vector<double> fq_;
+  static constexpr double kFlipAngle = 25 * 3.14159265358979323846 / 180;
+  static constexpr double kBadAngle = 20 * 3.14159265358979323846 / 180;
+
+  // Spaces the vertices of every polyline evenly by arc length between its corners (the
+  // fixed point of tangential relaxation along the line). Order along a line never
+  // changes (splits insert at mid-parameter), so sorting by parameter recovers it.
+  void resample_lines() {
+    on_line_.clear();
+    for (Index v = 0; v < Index(P.size()); ++v)
+      if ((vflag[v] & kFeature) && !(vflag[v] & (kCorner | kDead))) on_line_.push_back({vhint[v], vt[v], v});
+    std::sort(on_line_.begin(), on_line_.end(), [](const OnLine& x, const OnLine& y) {
+      return x.line < y.line || (x.line == y.line && (x.t < y.t || (x.t == y.t && x.v < y.v)));
+    });
+    for (size_t i = 0; i < on_line_.size();) {
+      size_t j = i;
+      while (j < on_line_.size() && on_line_[j].line == on_line_[i].line) ++j;
+      const Index id = on_line_[i].line;
+      const Line& ln = lines[id];
+      const double n = double(j - i);
+      // uniform targets; closed loops keep their rotation (offset = mean of t_k - k * step)
+      const double step = ln.closed ? ln.length / n : ln.length / (n + 1);
+      double off = ln.closed ? 0.0 : step;
+      if (ln.closed) {
+        for (size_t k = i; k < j; ++k) off += on_line_[k].t - double(k - i) * step;
+        off /= n;
+      }
+      // in order along the line, each vertex moves at most L/2 towards its target, stays
+      // between its neighbours and keeps its faces from turning (as in the interior)
+      for (size_t k = i; k < j; ++k) {
+        const Index v = on_line_[k].v;
+        const double t = on_line_[k].t;
+        double goal = off + double(k - i) * step;
+        goal = t + std::min(std::max(goal - t, -0.5 * L), 0.5 * L);
+        const double lo = k > i ? on_line_[k - 1].t : (ln.closed ? on_line_[j - 1].t - ln.length : 0.0);
+        const double hi = k + 1 < j ? on_line_[k + 1].t : (ln.closed ? on_line_[i].t + ln.length : ln.length);
+        const double gap = 0.05 * (hi - lo);
+        goal = std::min(std::max(goal, lo + gap), hi - gap);
+        const Vec3 q = line_eval(id, goal);
+        if (!fan_turns_less_than_60(v, q)) continue;
+        on_line_[k].t = goal;  // the next vertex sees the moved one as its lower bound
+        vt[v] = wrap(id, goal);
+        P[v] = q;
+      }
+      i = j;
+    }
+  }
+
+  void relax_pass() {
+    const Index nv = Index(P.size()), nf = num_faces();
+    acc_c.assign(size_t(nv), Vec3::Zero());
+    acc_n.assign(size_t(nv), Vec3::Zero());
+    acc_w.assign(size_t(nv), 0.0);
+    for (Index f = 0; f < nf; ++f) {
+      if (face_dead(f)) continue;
+      const Index i0 = corner[3 * f], i1 = corner[3 * f + 1], i2 = corner[3 * f + 2];
+      const Vec3 &p0 = P[i0], &p1 = P[i1], &p2 = P[i2];
+      const Vec3 n = (p1 - p0).cross(p2 - p0);
+      const double w = n.norm();
+      const Vec3 c = (w / 3.0) * (p0 + p1 + p2);
+      acc_c[i0] += c; acc_c[i1] += c; acc_c[i2] += c;
+      acc_w[i0] += w; acc_w[i1] += w; acc_w[i2] += w;
+      acc_n[i0] += n; acc_n[i1] += n; acc_n[i2] += n;
+    }
+    resample_lines();
+    for (Index v = 0; v < nv; ++v) {
+      const uint8_t fl = vflag[v];
+      if (fl & (kDead | kCorner | kFeature)) continue;
+      if (!(acc_w[v] > 0)) continue;
+      const Vec3 old = P[v];
+      const Vec3 u = acc_c[v] / acc_w[v] - old;
+      const double nn = acc_n[v].squaredNorm();
+      if (!(nn > 0)) continue;
+      Vec3 q = old + u - acc_n[v] * (acc_n[v].dot(u) / nn);
+      Index hint = vhint[v];
+      if (project) q = project_walk(q, hint);
+      if (!fan_turns_less_than_60(v, q)) continue;  // would fold or twist a face: stay
+      P[v] = q;
+      vhint[v] = hint;
+    }
+  }
+
+  // True if moving v to q turns none of its faces by 60 degrees or more.
+  bool fan_turns_less_than_60(Index v, const Vec3& q) const {
+    const Vec3 p = P[v];
+    bool ok = true;
+    for_outgoing(v, [&](Index h) {
+      const Vec3& p1 = P[corner[nxt(h)]];
+      const Vec3& p2 = P[corner[prv(h)]];
+      const Vec3 n0 = (p1 - p).cross(p2 - p), n1 = (p1 - q).cross(p2 - q);
+      const double d = n0.dot(n1);
+      if (!(d > 0) || d * d < 0.25 * n0.squaredNorm() * n1.squaredNorm()) ok = false;
+    });
+    return ok;
+  }
+
+  // Drops dead faces and vertices (indices keep their order: deterministic).
+  void compact() {
+    const Index nv = Index(P.size()), nf = num_faces();
+    vmap_.resize(size_t(nv)); fmap_.resize(size_t(nf));
+    Index nv2 = 0, nf2 = 0;
+    for (Index v = 0; v < nv; ++v) vmap_[v] = (vflag[v] & kDead) ? kNone : nv2++;
+    for (Index f = 0; f < nf; ++f) fmap_[f] = face_dead(f) ? kNone : nf2++;
+    if (nv2 == nv && nf2 == nf) return;
+    auto hmap = [&](Index h) { return h == kNone ? kNone : 3 * fmap_[h / 3] + h % 3; };
+    for (Index f = 0; f < nf; ++f) {
+      const Index g = fmap_[f];
+      if (g == kNone) continue;
+      for (int k = 0; k < 3; ++k) {
+        corner[3 * g + k] = vmap_[corner[3 * f + k]];
+        opp[3 * g + k] = hmap(opp[3 * f + k]);
+        hline[3 * g + k] = hline[3 * f + k];
+      }
+      fpatch[g] = fpatch[f];
+    }
+    corner.resize(3 * size_t(nf2)); opp.resize(3 * size_t(nf2)); hline.resize(3 * size_t(nf2)); fpatch.resize(size_t(nf2));
+    for (Index v = 0; v < nv; ++v) {
+      const Index w = vmap_[v];
+      if (w == kNone) continue;
+      P[w] = P[v]; vout[w] = hmap(vout[v]); val[w] = val[v]; vflag[w] = vflag[v]; vhint[w] = vhint[v]; vt[w] = vt[v];
+    }
+    P.resize(size_t(nv2)); vout.resize(size_t(nv2)); val.resize(size_t(nv2)); vflag.resize(size_t(nv2));
+    vhint.resize(size_t(nv2)); vt.resize(size_t(nv2));
+  }
+  std::vector<Index> vmap_, fmap_;
+};
+
+inline Vec3 sample_triangle(const Vec3& a, const Vec3& b, const Vec3& c, Rng& rng) {
+  double u = rng.uniform(), v = rng.uniform();
+  if (u + v > 1) { u = 1 - u; v = 1 - v; }
+  return a + u * (b - a) + v * (c - a);
+}
+
+// Largest distance from the (referenced) vertices and `n` area-uniform samples of `from` to `to`.
+inline double one_sided_hausdorff(const std::vector<Vec3>& from_pts, const std::vector<std::array<Index, 3>>& from_tris,
+                                  const TriangleTree& to, size_t n, uint64_t seed) {
+  double worst = 0;
+  std::vector<char> used(from_pts.size(), 0);
+  for (const auto& t : from_tris) used[t[0]] = used[t[1]] = used[t[2]] = 1;
+  for (size_t i = 0; i < from_pts.size(); ++i)
+    if (used[i]) worst = std::max(worst, to.closest(from_pts[i]).dist2);
+  if (n > 0 && !from_tris.empty()) {
+    std::vector<double> cdf(from_tris.size());
+    double total = 0;
+    for (size_t i = 0; i < from_tris.size(); ++i) {
+      const auto& t = from_tris[i];
+      total += (from_pts[t[1]] - from_pts[t[0]]).cross(from_pts[t[2]] - from_pts[t[0]]).norm();
+      cdf[i] = total;
+    }
+    Rng rng(seed);
+    for (size_t s = 0; s < n && total > 0; ++s) {
+      const double x = rng.uniform() * total;
+      size_t i = size_t(std::upper_bound(cdf.begin(), cdf.end(), x) - cdf.begin());
+      if (i >= cdf.size()) i = cdf.size() - 1;
+      const auto& t = from_tris[i];
+      const Vec3 p = sample_triangle(from_pts[t[0]], from_pts[t[1]], from_pts[t[2]], rng);
+      worst = std::max(worst, to.closest(p).dist2);
+    }
+  }
+  return std::sqrt(worst);
+}
+
+}  // namespace detail
+
+#ifdef NUC_REMESH_DEBUG
+#define NUC_REMESH_CHECK(r, stage) do { const std::string why = (r).check(); \
+  if (!why.empty()) return error(Code::internal, std::string("remesh: after ") + stage + ": " + why); } while (0)
+#else
+#define NUC_REMESH_CHECK(r, stage) do { } while (0)
+#endif
+
+Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* report) {
+  const double L = prm.target_edge_length;
+  if (!std::isfinite(L) || !(L > 0))
+    return error(Code::invalid_argument, "remesh: target_edge_length must be finite and > 0 (got " + std::to_string(L) + ")");
+  if (prm.iterations < 0 || prm.iterations > 1000)
+    return error(Code::invalid_argument, "remesh: iterations must be in [0, 1000] (got " + std::to_string(prm.iterations) + ")");
+  if (!(prm.feature_angle_deg >= 0 && prm.feature_angle_deg <= 180))
+    return error(Code::invalid_argument, "remesh: feature_angle_deg must be in [0, 180] (got " + std::to_string(prm.feature_angle_deg) + ")");
+  if (!(prm.corner_angle_deg > 0 && prm.corner_angle_deg <= 180))
+    return error(Code::invalid_argument, "remesh: corner_angle_deg must be in (0, 180] (got " + std::to_string(prm.corner_angle_deg) + ")");
+  if (prm.max_faces == 0 || prm.max_faces > size_t(std::numeric_limits<Index>::max() / 8))
+    return error(Code::invalid_argument, "remesh: max_faces must be in [1, " + std::to_string(std::numeric_limits<Index>::max() / 8) + "]");
+  const ValidationReport vr = validate(in);
+  if (!vr.ok()) { Status st = vr.status(); st.message = "remesh: " + st.message; return st; }
+  // face budget from the area, before any work
+  const double area = in.area();
+  const double estimate = area / (std::sqrt(3.0) / 4.0 * L * L);
+  if (!(estimate <= double(prm.max_faces)))
+    return error(Code::budget_exceeded, "remesh: target_edge_length " + std::to_string(L) + " would give about " +
+                                            std::to_string(estimate) + " faces, more than max_faces = " +
+                                            std::to_string(prm.max_faces));
+  size_t ntri = 0;
+  for (Index f = 0; f < in.num_faces(); ++f) ntri += size_t(in.face_size(f) - 2);
+  // room for the largest the mesh gets (input + expected output) before anything is filled
+  detail::Remesher r;
+  const size_t expect = size_t(std::min(estimate, double(prm.max_faces))) + ntri;
+  r.corner.reserve(3 * expect); r.opp.reserve(3 * expect); r.hline.reserve(3 * expect); r.fpatch.reserve(expect);
+  r.P.reserve(expect / 2 + size_t(in.num_vertices()));
+  Status st = r.build(in);
+  if (!st) return st;
+  RemeshReport rep;
+  rep.input_faces = r.num_faces();
+  r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, rep);
+  r.L = L;
+  r.project = prm.project;
+  r.high2 = (4.0 / 3.0 * L) * (4.0 / 3.0 * L);
+  r.low2 = (0.8 * L) * (0.8 * L);
+  r.face_limit = 2 * std::max(prm.max_faces, ntri);
+  r.stamp.assign(r.P.capacity() + 1, 0u);
+  for (int it = 0; it < prm.iterations; ++it) {
+    if (prm.progress && !prm.progress("remesh", double(it) / prm.iterations))
+      return error(Code::cancelled, "remesh: cancelled at iteration " + std::to_string(it));
+    st = r.split_pass();
+    if (!st) return st;
+    NUC_REMESH_CHECK(r, "split");
+    r.collapse_pass();
+    NUC_REMESH_CHECK(r, "collapse");
+    r.compact();
+    NUC_REMESH_CHECK(r, "compact");
+    r.flip_pass();
+    NUC_REMESH_CHECK(r, "flip");
+    r.relax_pass();
+    NUC_REMESH_CHECK(r, "relax");
+    ++rep.iterations;
+  }
+  out.clear();
+  out.positions = r.P;
+  out.face_indices.reserve(r.corner.size());
+  out.face_offsets.reserve(size_t(r.num_faces()) + 1);
+  for (Index f = 0; f < r.num_faces(); ++f) {
+    if (r.face_dead(f)) continue;
+    out.add_face(&r.corner[3 * f], 3);
+  }
+  rep.output_faces = out.num_faces();
+  rep.output_vertices = out.num_vertices();
+  rep.splits = r.n_split; rep.collapses = r.n_collapse; rep.flips = r.n_flip;
+  if (report) *report = rep;
+  return Status::Ok();
+}
+
+#undef NUC_REMESH_CHECK
+
+MeshQuality mesh_quality(const Mesh& m, double target_L, const Mesh* reference, size_t hausdorff_samples) {
+  MeshQuality q;
+  std::vector<std::array<Index, 3>> tris;
+  m.triangulate(tris);
+  q.vertices = m.num_vertices();
+  q.faces = m.num_faces();
+  // unique undirected edges of the polygons with their face counts
+  std::vector<uint64_t> keys;
+  keys.reserve(m.face_indices.size());
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Index n = m.face_size(f);
+    for (Index i = 0; i < n; ++i) {
+      const uint32_t a = uint32_t(m.face_vertex(f, i)), b = uint32_t(m.face_vertex(f, (i + 1) % n));
+      keys.push_back((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<Index> valence(size_t(m.num_vertices()), 0);
+  std::vector<char> on_boundary(size_t(m.num_vertices()), 0), used(size_t(m.num_vertices()), 0);
+  std::vector<double> len;
+  len.reserve(keys.size() / 2 + 1);
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i + 1;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    const Index a = Index(keys[i] >> 32), b = Index(keys[i] & 0xffffffffu);
+    len.push_back((m.positions[a] - m.positions[b]).norm());
+    ++valence[a]; ++valence[b];
+    used[a] = used[b] = 1;
+    if (j - i == 1) on_boundary[a] = on_boundary[b] = 1;
+    i = j;
+  }
+  q.edges = Index(len.size());
+  double sum = 0;
+  for (double l : len) sum += l;
+  const double mean = len.empty() ? 0 : sum / double(len.size());
+  const double Lt = target_L > 0 ? target_L : mean;
+  q.target_edge_length = Lt;
+  if (!len.empty() && Lt > 0) {
+    double ss = 0, mn = len[0], mx = len[0];
+    size_t band = 0;
+    for (double l : len) {
+      ss += (l - mean) * (l - mean);
+      mn = std::min(mn, l); mx = std::max(mx, l);
+      if (l >= 0.8 * Lt && l <= 4.0 / 3.0 * Lt) ++band;
+    }
+    const double sd = std::sqrt(ss / double(len.size()));
+    q.edge_mean = mean / Lt; q.edge_std = sd / Lt; q.edge_cv = mean > 0 ? sd / mean : 0;
+    q.edge_min = mn / Lt; q.edge_max = mx / Lt;
+    q.in_band = double(band) / double(len.size());
+  }
+  Index interior = 0, six = 0;
+  for (Index v = 0; v < m.num_vertices(); ++v)
+    if (used[v] && !on_boundary[v]) { ++interior; if (valence[v] == 6) ++six; }
+  q.interior_vertices = interior;
+  q.valence6 = interior ? double(six) / double(interior) : 0;
+  // angles
+  const double rad = 180.0 / 3.14159265358979323846;
+  double amin = 180, amax = 0;
+  size_t below = 0, nang = 0;
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = m.positions[t[k]];
+      const Vec3 u = m.positions[t[(k + 1) % 3]] - p, w = m.positions[t[(k + 2) % 3]] - p;
+      const double ang = std::atan2(u.cross(w).norm(), u.dot(w)) * rad;
+      amin = std::min(amin, ang); amax = std::max(amax, ang);
+      if (ang < 30) ++below;
+      ++nang;
+    }
+  q.min_angle_deg = nang ? amin : 0;
+  q.max_angle_deg = nang ? amax : 0;
+  q.below_30 = nang ? double(below) / double(nang) : 0;
+  const Eigen::AlignedBox3d box = reference ? reference->bounds() : m.bounds();
+  q.bbox_diagonal = box.isEmpty() ? 0 : (box.max() - box.min()).norm();
+  if (reference && !tris.empty() && q.bbox_diagonal > 0) {
+    std::vector<std::array<Index, 3>> rtris;
+    reference->triangulate(rtris);
+    TriangleTree tm, tr;
+    tm.build(m.positions, tris);
+    tr.build(reference->positions, rtris);
+    q.hausdorff_mesh_to_ref = detail::one_sided_hausdorff(m.positions, tris, tr, hausdorff_samples, 0x51ab1eULL) / q.bbox_diagonal;
+    q.hausdorff_ref_to_mesh = detail::one_sided_hausdorff(reference->positions, rtris, tm, hausdorff_samples, 0x7e57ULL) / q.bbox_diagonal;
+  }
+  return q;
+}
+
+}  // namespace nuc
 // ---- 40_path.hpp (implementation) ------------------------------------------
 namespace nuc {
 double Path::length() const {
@@ -3587,6 +5150,7 @@ const char* strategy_name(SkeletonStrategy s) noexcept {
   switch (s) {
     case SkeletonStrategy::paper: return "paper";
     case SkeletonStrategy::breadth_first: return "bfs";
+    case SkeletonStrategy::aligned: return "aligned";
   }
   return "unknown";
 }
@@ -3594,17 +5158,119 @@ const char* strategy_name(SkeletonStrategy s) noexcept {
 bool parse_strategy(const std::string& s, SkeletonStrategy& out) {
   if (s == "paper" || s == "dfs") { out = SkeletonStrategy::paper; return true; }
   if (s == "bfs" || s == "breadth-first") { out = SkeletonStrategy::breadth_first; return true; }
+  if (s == "aligned" || s == "straight") { out = SkeletonStrategy::aligned; return true; }
   return false;
 }
 
 namespace detail {
+
+// Strategy `aligned`: per half-edge h of face f, the unit direction from f's centroid to
+// h's midpoint (in f's plane) dotted with the run direction d_f (along) and with the
+// side direction e_f = n_f x d_f (side); plus a per-face key for choosing the root.
+struct AlignField {
+  std::vector<double> along, side, key;
+};
+
+inline void principal_axes(const Mesh& m, Vec3& d, Vec3& e) {
+  Vec3 mean = Vec3::Zero();
+  double wsum = 0;
+  std::vector<double> w(size_t(m.num_faces()));
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    w[f] = m.face_area_vector(f).norm();
+    mean += w[f] * m.face_centroid(f);
+    wsum += w[f];
+  }
+  if (!(wsum > 0)) { d = Vec3::UnitX(); e = Vec3::UnitY(); return; }
+  mean /= wsum;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Vec3 c = m.face_centroid(f) - mean;
+    C += w[f] * c * c.transpose();
+  }
+  // cyclic Jacobi rotations on the 3x3 covariance (a fixed sequence: deterministic)
+  Eigen::Matrix3d A = C / wsum, V = Eigen::Matrix3d::Identity();
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    const double off = A(0, 1) * A(0, 1) + A(0, 2) * A(0, 2) + A(1, 2) * A(1, 2);
+    if (!(off > 1e-30 * (A.diagonal().squaredNorm() + 1e-300))) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (A(p, q) == 0) continue;
+        const double theta = 0.5 * (A(q, q) - A(p, p)) / A(p, q);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+        const double c = 1 / std::sqrt(t * t + 1), sn = t * c;
+        Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+        J(p, p) = c; J(q, q) = c; J(p, q) = sn; J(q, p) = -sn;
+        A = J.transpose() * A * J;
+        V = V * J;
+      }
+  }
+  int idx[3] = {0, 1, 2};
+  std::sort(idx, idx + 3, [&](int a, int b) { return A(a, a) > A(b, b) || (A(a, a) == A(b, b) && a < b); });
+  const Vec3 ev(A(idx[2], idx[2]), A(idx[1], idx[1]), A(idx[0], idx[0]));  // ascending
+  Vec3 a1 = V.col(idx[0]), a2 = V.col(idx[1]);
+  if (ev[1] >= 0.95 * ev[2]) {
+    // two similar extents: the direction of their plane closest to x (then y, z)
+    const Vec3 nrm = a1.cross(a2).normalized();
+    for (const Vec3& ax : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3::UnitZ())}) {
+      const Vec3 p = ax - ax.dot(nrm) * nrm;
+      if (p.norm() > 0.3) { a1 = p.normalized(); break; }
+    }
+    a2 = nrm.cross(a1);
+  }
+  // a stable sign: the largest component positive
+  int k;
+  a1.cwiseAbs().maxCoeff(&k);
+  if (a1[k] < 0) a1 = -a1;
+  a2.cwiseAbs().maxCoeff(&k);
+  if (a2[k] < 0) a2 = -a2;
+  d = a1;
+  e = a2;
+}
+
+inline void align_field(const Mesh& m, const Vec3& dir, AlignField& af) {
+  Vec3 d, e;
+  if (dir.squaredNorm() > 0 && finite3(dir)) {
+    d = dir.normalized();
+    Vec3 a, b;
+    principal_axes(m, a, b);
+    e = b - b.dot(d) * d;
+    if (e.norm() < 1e-6) e = a - a.dot(d) * d;
+    if (e.norm() < 1e-6) { int k; d.cwiseAbs().minCoeff(&k); e = Vec3::Zero(); e[k] = 1; e -= e.dot(d) * d; }
+    e.normalize();
+  } else {
+    principal_axes(m, d, e);
+  }
+  af.along.assign(size_t(m.num_halfedges()), 0);
+  af.side.assign(size_t(m.num_halfedges()), 0);
+  af.key.assign(size_t(m.num_faces()), 0);
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Vec3 c = m.face_centroid(f);
+    Vec3 n = m.face_area_vector(f);
+    n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3(Vec3::Zero());
+    Vec3 df = d - d.dot(n) * n;
+    if (df.norm() < 1e-9) df = e - e.dot(n) * n;  // facet orthogonal to d
+    df.normalize();
+    const Vec3 ef = n.cross(df).dot(e) >= 0 ? Vec3(n.cross(df)) : Vec3(-n.cross(df));
+    af.key[f] = c.dot(e) + 0.1 * c.dot(d);
+    const Index sz = m.face_size(f);
+    for (Index i = 0; i < sz; ++i) {
+      const Vec3 mid = 0.5 * (m.positions[m.face_vertex(f, i)] + m.positions[m.face_vertex(f, (i + 1) % sz)]);
+      Vec3 u = mid - c;
+      u -= u.dot(n) * n;
+      const double len = u.norm();
+      if (len > 0) u /= len;
+      af.along[m.face_offsets[f] + i] = u.dot(df);
+      af.side[m.face_offsets[f] + i] = u.dot(ef);
+    }
+  }
+}
 
 // Grows a spanning tree of the facets of one component from `root`, never using the
 // dual edge through half-edge `banned` (the root's open edge). parent_he[f] = the
 // half-edge of f that leads to its parent (kNone for the root). Returns the number of
 // facets reached. Linear: each half-edge is looked at a bounded number of times.
 inline Index grow_tree(const Mesh& m, const Adjacency& adj, Index root, Index banned, SkeletonStrategy strategy,
-                       std::vector<Index>& parent_he, std::vector<Index>& touched) {
+                       std::vector<Index>& parent_he, std::vector<Index>& touched, const AlignField* field = nullptr) {
   Index reached = 1;
   parent_he[root] = kNone;
   touched.push_back(root);
@@ -3631,6 +5297,52 @@ inline Index grow_tree(const Mesh& m, const Adjacency& adj, Index root, Index ba
         ++reached;
         queue.push_back(g);
       }
+    }
+    return reached;
+  }
+  if (strategy == SkeletonStrategy::aligned && field) {
+    // Depth first; each facet carries a heading (+1 / -1 along d). Its edges are tried
+    // straight ahead first (most aligned with the heading), then sideways (towards +e
+    // first), then backwards. A child across a sideways edge reverses the heading, so
+    // that runs come back alongside the previous one (a snake).
+    const double kStraight = 0.5;  // |cos| above which an edge continues the run (60 deg)
+    struct AFrame { Index begin, end, heading; };
+    std::vector<AFrame> stack;
+    std::vector<Index> cand;
+    std::vector<std::pair<double, Index>> order;
+    auto push = [&](Index f, Index heading, Index skip) {
+      order.clear();
+      const Index o = m.face_offsets[f], sz = m.face_size(f);
+      for (Index i = 0; i < sz; ++i) {
+        const Index h = o + i;
+        if (h == skip || !usable(h)) continue;
+        const double a = heading * field->along[h];
+        // lower key first: straight (by alignment), sideways (+e first), backwards
+        const double k = a > kStraight ? -2 - a : (a < -kStraight ? 2 - a : -field->side[h]);
+        order.push_back({k, h});
+      }
+      std::stable_sort(order.begin(), order.end(), [](const std::pair<double, Index>& x, const std::pair<double, Index>& y) {
+        return x.first < y.first;
+      });
+      const Index b = Index(cand.size());
+      // the stack pops from the back: store in reverse
+      for (size_t i = order.size(); i-- > 0;) cand.push_back(order[i].second);
+      stack.push_back({b, Index(cand.size()), heading});
+    };
+    push(root, 1, kNone);
+    while (!stack.empty()) {
+      AFrame& fr = stack.back();
+      if (fr.end == fr.begin) { cand.resize(size_t(fr.begin)); stack.pop_back(); continue; }
+      const Index h = cand[size_t(--fr.end)];
+      const Index heading = fr.heading;
+      const Index o = adj.opposite[h], g = adj.face_of[o];
+      if (parent_he[g] != kNone - 1) continue;
+      parent_he[g] = o;
+      touched.push_back(g);
+      ++reached;
+      const double a = field->along[h];
+      const Index child_heading = a > kStraight ? 1 : (a < -kStraight ? -1 : -heading);
+      push(g, child_heading, o);
     }
     return reached;
   }
@@ -3666,15 +5378,21 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
     return error(Code::invalid_argument, "skeleton: start_facet " + std::to_string(params.start_facet) +
                                              " out of range [0, " + std::to_string(nf) + ")");
   const Topology topo = compute_topology(m, adj);
+  detail::AlignField field;
+  if (params.strategy == SkeletonStrategy::aligned) detail::align_field(m, params.direction, field);
   const std::vector<Vec3> vn = params.surface ? std::vector<Vec3>() : vertex_normals(m);
   // component order: the pinned start's component first, then by lowest facet index
   std::vector<Index> comp_root(size_t(topo.components), kNone), comp_size(size_t(topo.components), 0);
   std::vector<Index> comp_boundary_he(size_t(topo.components), kNone);
+  const bool keyed = params.strategy == SkeletonStrategy::aligned;
   for (Index f = 0; f < nf; ++f) {
     const Index c = topo.face_component[f];
     ++comp_size[c];
-    if (comp_root[c] == kNone) comp_root[c] = f;
-    if (comp_boundary_he[c] == kNone)
+    // strategy aligned: the root is the facet of lowest key (a corner of the runs)
+    if (comp_root[c] == kNone || (keyed && field.key[f] < field.key[comp_root[c]])) comp_root[c] = f;
+    const bool better = comp_boundary_he[c] == kNone ||
+                        (keyed && field.key[f] < field.key[adj.face_of[comp_boundary_he[c]]]);
+    if (better)
       for (Index h = m.face_offsets[f]; h < m.face_offsets[f + 1]; ++h)
         if (adj.opposite[h] == kNone) { comp_boundary_he[c] = h; break; }
   }
@@ -3709,7 +5427,7 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
     for (auto [f, h] : candidates) {
       for (Index g : touched) parent_he[g] = kNone - 1;
       touched.clear();
-      if (detail::grow_tree(m, adj, f, h, params.strategy, parent_he, touched) == comp_size[c]) {
+      if (detail::grow_tree(m, adj, f, h, params.strategy, parent_he, touched, keyed ? &field : nullptr) == comp_size[c]) {
         root = f; open = h;
         break;
       }
@@ -5079,7 +6797,7 @@ inline void basis(const double* k, int p, int s, double t, int order, double out
   if (order >= 1) lift(p, B[p - 1], out[1]);
   if (order >= 2) {
     if (p >= 2) {
-      double tmp[kMaxP + 1];
+      double tmp[kMaxP + 1] = {};
       lift(p - 1, B[p - 2], tmp);
       lift(p, tmp, out[2]);
     } else {
@@ -6523,18 +8241,22 @@ inline Status fit_core(FitData& D, const FitParams& P, double diag, BSplineSurfa
     Status st = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
     if (!st) return st;
     double mx = foot_pass(3);
-    bool stop = false;
-    if (fixed) { reason = "fixed control grid"; stop = true; }
-    else if (mx <= tol) { reason = "tolerance met"; stop = true; }
-    else if (level >= P.max_refinements) { reason = "max_refinements reached"; stop = true; }
-    if (stop) {
-      // parameter correction on the final grid: refit with the foot-point parameters
+    // parameter correction on a candidate final grid: refit with the foot-point
+    // parameters; refinement goes on if the result still misses the tolerance
+    auto correct = [&]() -> Status {
       for (int c = 0; c < P.parameter_corrections; ++c) {
-        st = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
-        if (!st) return st;
+        Status s2 = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
+        if (!s2) return s2;
         mx = foot_pass(c + 1 < P.parameter_corrections ? 3 : 5);
       }
-      break;
+      return Status::Ok();
+    };
+    if (fixed || mx <= tol || level >= P.max_refinements) {
+      st = correct();
+      if (!st) return st;
+      if (fixed) { reason = "fixed control grid"; break; }
+      if (mx <= tol) { reason = "tolerance met"; break; }
+      if (level >= P.max_refinements) { reason = "max_refinements reached"; break; }
     }
     // split every knot span (per direction) that holds a point farther than tol
     std::vector<char> bad_u(bu.size() - 1, 0), bad_v(bv.size() - 1, 0);
@@ -6554,11 +8276,8 @@ inline Status fit_core(FitData& D, const FitParams& P, double diag, BSplineSurfa
                         : nctrl > N ? "as many control points as data points" : nullptr;
     if (limit) {
       reason = limit;
-      for (int c = 0; c < P.parameter_corrections; ++c) {
-        st = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
-        if (!st) return st;
-        foot_pass(c + 1 < P.parameter_corrections ? 3 : 5);
-      }
+      st = correct();
+      if (!st) return st;
       break;
     }
     bu.swap(nbu); bv.swap(nbv);
@@ -6587,7 +8306,8 @@ inline Status fit_core(FitData& D, const FitParams& P, double diag, BSplineSurfa
     rep->rms_distance = std::sqrt(sum2 / double(N));
     rep->max_distance = mxd;
     rep->met_tolerance = mxd <= tol;
-    rep->stop_reason = reason;
+    // the data parameters met it, but a boundary point's foot lies outside the trim
+    rep->stop_reason = reason == "tolerance met" && mxd > tol ? "tolerance met inside, missed at the trimming loops" : reason;
   }
   out = std::move(s);
   return Status::Ok();
@@ -7098,7 +8818,10 @@ Status resample_path(const Surface& surface, const Path& path, const Tool& tool,
         const Waypoint& b = path.waypoints[j + 1];
         const double len = (b.position - a.position).norm();
         const double edge_end = edge_start + len;
-        while (len > 0 && double(k) * h < edge_end) {
+        // stations closer than 1e-9 h to an edge end belong to the next edge (or, at the
+        // segment's end, to the end point pushed below): without the margin, rounding
+        // can add a pose 1e-16 from the end point, whose tangent is noise and inflates T
+        while (len > 0 && double(k) * h < edge_end - 1e-9 * h) {
           push(a, &b, std::min(1.0, std::max(0.0, (double(k) * h - edge_start) / len)), j);
           ++k;
         }
@@ -7831,6 +9554,1074 @@ Status spiral_path(const Surface& s, const BaselineParams& p, Path& out, Baselin
 
 Status baseline_path(BaselineKind kind, const Surface& s, const BaselineParams& p, Path& out, BaselineInfo* info) {
   return kind == BaselineKind::spiral ? spiral_path(s, p, out, info) : boustrophedon_path(s, p, out, info);
+}
+
+}  // namespace nuc
+// ---- 70_optimise.hpp (implementation) --------------------------------------
+namespace nuc {
+
+Path refine_path(const Surface& surface, const Path& p, double max_length) {
+  Path out;
+  out.waypoints.reserve(p.waypoints.size());
+  for (Index s = 0; s < p.num_segments(); ++s) {
+    const Index a = p.segment_offsets[s], b = p.segment_offsets[s + 1];
+    for (Index j = a; j < b; ++j) {
+      out.waypoints.push_back(p.waypoints[j]);
+      if (j + 1 >= b || !(max_length > 0)) continue;
+      const Vec3 pa = p.waypoints[j].position, pb = p.waypoints[j + 1].position;
+      const double len = (pb - pa).norm();
+      const int m = int(std::min(1e6, std::ceil(len / max_length)));
+      for (int k = 1; k < m; ++k) {
+        const SurfacePoint sp = surface.closest_point(pa + (pb - pa) * (double(k) / m));
+        Waypoint w;
+        w.position = sp.position;
+        w.normal = sp.normal;
+        out.waypoints.push_back(w);
+      }
+    }
+    out.end_segment();
+  }
+  return out;
+}
+
+void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out) {
+  out.clear();
+  if (n == 0) return;
+  std::vector<SurfacePoint> raw;
+  surface.sample(4 * n, seed, raw);
+  std::vector<Vec3> pts(raw.size());
+  for (size_t i = 0; i < raw.size(); ++i) pts[i] = raw[i].position;
+  // spacing a bit under that of n points packed on the area, so the greedy pass keeps n
+  double spacing = 0.75 * std::sqrt(surface.area() / double(n));
+  Eigen::AlignedBox3d box;
+  box.setEmpty();
+  for (const Vec3& q : pts) box.extend(q);
+  const Vec3 ext = box.max() - box.min();
+  std::vector<Index> head, next;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    out.clear();
+    // greedy thinning in sampling order; accepted points in per-cell linked lists
+    double cell = spacing;
+    for (;;) {
+      double total = 1;
+      for (int k = 0; k < 3; ++k) total *= std::floor(ext[k] / cell) + 1;
+      if (total <= 8.0 * double(pts.size()) + 1e5) break;
+      cell *= 1.25;
+    }
+    int dims[3];
+    for (int k = 0; k < 3; ++k) dims[k] = int(std::floor(ext[k] / cell)) + 1;
+    head.assign(size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]), kNone);
+    next.clear();
+    const double s2 = spacing * spacing;
+    const int reach = int(std::ceil(spacing / cell));
+    for (size_t i = 0; i < pts.size() && out.size() < n; ++i) {
+      int c[3];
+      for (int k = 0; k < 3; ++k) c[k] = std::min(dims[k] - 1, std::max(0, int((pts[i][k] - box.min()[k]) / cell)));
+      bool ok = true;
+      for (int z = std::max(0, c[2] - reach); ok && z <= std::min(dims[2] - 1, c[2] + reach); ++z)
+        for (int y = std::max(0, c[1] - reach); ok && y <= std::min(dims[1] - 1, c[1] + reach); ++y)
+          for (int x = std::max(0, c[0] - reach); ok && x <= std::min(dims[0] - 1, c[0] + reach); ++x)
+            for (Index o = head[(size_t(z) * dims[1] + y) * dims[0] + x]; o != kNone; o = next[size_t(o)])
+              if ((out[size_t(o)] - pts[i]).squaredNorm() < s2) { ok = false; break; }
+      if (!ok) continue;
+      const size_t ci = (size_t(c[2]) * dims[1] + c[1]) * dims[0] + c[0];
+      next.push_back(head[ci]);
+      head[ci] = Index(out.size());
+      out.push_back(pts[i]);
+    }
+    if (out.size() >= n) return;
+    spacing *= 0.85;  // too strict for this surface: loosen and redo
+  }
+  // fall back to the plain samples
+  out.assign(pts.begin(), pts.begin() + std::min(pts.size(), n));
+}
+
+namespace detail {
+
+inline uint64_t mix_seed(uint64_t seed, uint64_t salt) {
+  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (salt + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// Incremental coverage of a path in the optimiser's model (see OptimiseParams). The
+// state is the path (positions, normals per waypoint) and n(q) per sample; poses are
+// recomputed from the waypoints when needed, never stored.
+
+}  // namespace detail
+
+// ---- IncrementalCoverage ------------------------------------------------------------
+
+void IncrementalCoverage::init(const Path& path, const Tool& tool, const std::vector<Vec3>& samples, double h) {
+  tool_ = tool;
+  h_ = h;
+  R_ = std::sqrt(tool.radius * tool.radius + tool.depth * tool.depth);
+  pos_.resize(path.waypoints.size());
+  nrm_.resize(path.waypoints.size());
+  for (size_t i = 0; i < pos_.size(); ++i) {
+    pos_[i] = path.waypoints[i].position;
+    nrm_[i] = path.waypoints[i].normal;
+  }
+  seg_first_.resize(pos_.size());
+  seg_last_.resize(pos_.size());
+  offsets_ = path.segment_offsets;
+  for (Index s = 0; s + 1 < Index(offsets_.size()); ++s)
+    for (Index j = offsets_[s]; j < offsets_[s + 1]; ++j) {
+      seg_first_[j] = offsets_[s];
+      seg_last_[j] = offsets_[s + 1] - 1;
+    }
+  grid_.build(samples, R_ / 2);
+  N_ = samples.size();
+  stamp_.assign(N_, 0);
+  slot_.assign(N_, 0);
+  recount();
+}
+
+void IncrementalCoverage::resample(const std::vector<Vec3>& samples) {
+  grid_.build(samples, R_ / 2);
+  N_ = samples.size();
+  stamp_.assign(N_, 0);
+  slot_.assign(N_, 0);
+  stamp_id_ = 0;
+  pending_ = false;
+  recount();
+}
+
+void IncrementalCoverage::recount() {
+  DensePoses d = poses();
+  std::vector<Vec3> q(grid_.size());
+  for (size_t k = 0; k < grid_.size(); ++k) q[k] = grid_.point(Index(k));
+  std::vector<int> c;
+  coverage_counts(d, tool_, q, c);
+  n_ = c;  // in grid (sorted) order, as q is
+  hist_.assign(1, 0);
+  dev_ = 0;
+  for (int v : n_) add_hist(hist_, v, +1), dev_ += dev_of(v);
+}
+
+DensePoses IncrementalCoverage::poses() const {
+  DensePoses d;
+  d.spacing = h_;
+  for (Index s = 0; s + 1 < Index(offsets_.size()); ++s) {
+    for (Index j = offsets_[s]; j < offsets_[s + 1]; ++j) {
+      const Index m = slot_size(pos_[j], j < seg_last_[j] ? &pos_[j + 1] : nullptr);
+      for (Index k = 0; k < m; ++k) {
+        Vec3 p, n;
+        slot_pose(k, m, pos_[j], nrm_[j], j < seg_last_[j] ? &pos_[j + 1] : nullptr,
+                  j < seg_last_[j] ? &nrm_[j + 1] : nullptr, p, n);
+        d.position.push_back(p);
+        d.normal.push_back(n);
+        d.edge.push_back(j);
+      }
+    }
+    d.segment_offsets.push_back(d.size());
+  }
+  compute_tangents(d);
+  return d;
+}
+
+long long IncrementalCoverage::propose_range(Index j0, Index count, const Vec3* p, const Vec3* n) {
+  pj_ = j0;
+  pcount_ = count;
+  pp_.assign(p, p + count);
+  pn_.assign(n, n + count);
+  changed_.clear();
+  const Index j1 = j0 + count - 1;
+  const Index first = seg_first_[j0], last = seg_last_[j0];
+  const Index lo = std::max(first, j0 - 1), hi = j1;
+  auto P = [&](bool fresh, Index i) -> const Vec3& { return (fresh && i >= j0 && i <= j1) ? pp_[i - j0] : pos_[i]; };
+  auto Nn = [&](bool fresh, Index i) -> const Vec3& { return (fresh && i >= j0 && i <= j1) ? pn_[i - j0] : nrm_[i]; };
+  // old and new block poses (slots lo..hi)
+  auto fill = [&](bool fresh, std::vector<double>& B) {
+    B.clear();
+    for (Index i = lo; i <= hi; ++i) {
+      const Vec3& a = P(fresh, i);
+      const Vec3& an = Nn(fresh, i);
+      const Vec3* b = i < last ? &P(fresh, i + 1) : nullptr;
+      const Vec3* bn = i < last ? &Nn(fresh, i + 1) : nullptr;
+      const Index m = slot_size(a, b);
+      for (Index k = 0; k < m; ++k) {
+        Vec3 q, qn;
+        slot_pose(k, m, a, an, b, bn, q, qn);
+        B.push_back(q.x()); B.push_back(q.y()); B.push_back(q.z());
+        B.push_back(qn.x()); B.push_back(qn.y()); B.push_back(qn.z());
+      }
+    }
+  };
+  fill(false, old_);
+  fill(true, new_);
+  const Index no = Index(old_.size() / 6), nn = Index(new_.size() / 6);
+  // context: the pose before the block (last of slot lo-1) and after it (first of hi+1)
+  has_before_ = lo > first;
+  has_after_ = hi < last;
+  if (has_before_) {
+    const Index i = lo - 1;
+    const Index m = slot_size(pos_[i], &pos_[i + 1]);
+    slot_pose(m - 1, m, pos_[i], nrm_[i], &pos_[i + 1], &nrm_[i + 1], before_p_, before_n_);
+  }
+  if (has_after_) { after_p_ = pos_[hi + 1]; after_n_ = nrm_[hi + 1]; }
+  // the block's old polyline and the largest displacement: every old or new pose lies
+  // within `shift` of it, so samples farther than R + shift cannot change (culled in scan)
+  poly_.clear();
+  for (Index i = lo; i <= std::min(last, hi + 1); ++i) poly_.push_back(pos_[i]);
+  shift_ = 0;
+  for (Index i = 0; i < count; ++i) shift_ = std::max(shift_, (pp_[size_t(i)] - pos_[j0 + i]).norm());
+  const double r2 = tool_.radius * tool_.radius, d = tool_.depth;
+  pdev_ = dev_ + scan(no, nn, r2, d);
+  pending_ = true;
+  return pdev_;
+}
+
+long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
+  constexpr Index kBits = 52;  // bits per mask word (exact as a double)
+  const Index wo = (no + kBits - 1) / kBits, wn = (nn + kBits - 1) / kBits, wt = wo + wn;
+  ++stamp_id_;
+  if (stamp_id_ == 0) { std::fill(stamp_.begin(), stamp_.end(), 0u); stamp_id_ = 1; }
+  cand_.clear();
+  cx_.clear(); cy_.clear(); cz_.clear();
+  masks_.clear();
+  const double *X = grid_.x(), *Y = grid_.y(), *Z = grid_.z();
+  const Vec3 ext(R_, R_, R_);
+  // chunk q: old and new poses [q kBits, (q+1) kBits), one box query for both
+  const Index chunks = std::max(wo, wn);
+  for (Index q = 0; q < chunks; ++q) {
+    Vec3 lo3 = Vec3::Constant(std::numeric_limits<double>::infinity()), hi3 = -lo3;
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<double>& B = side == 0 ? old_ : new_;
+      const Index count = side == 0 ? no : nn;
+      for (Index m = q * kBits; m < std::min(count, (q + 1) * kBits); ++m) {
+        const Vec3 v(B[6 * m], B[6 * m + 1], B[6 * m + 2]);
+        lo3 = lo3.cwiseMin(v);
+        hi3 = hi3.cwiseMax(v);
+      }
+    }
+    chunk_.clear();
+    if (chunks == 1) {
+      // one query: every sample appears once, no de-duplication needed
+      grid_.for_each_range(lo3 - ext, hi3 + ext, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {
+          chunk_.push_back(Index(cand_.size()));
+          cand_.push_back(k);
+          cx_.push_back(X[k]); cy_.push_back(Y[k]); cz_.push_back(Z[k]);
+        }
+      });
+      // cull the box's corners: samples farther than R + shift from the old polyline
+      if (poly_.size() >= 2 && poly_.size() <= 5) {
+        const double lim = (R_ + shift_) * (R_ + shift_);
+        size_t o = 0;
+        for (size_t c = 0; c < cand_.size(); ++c) {
+          const Vec3 q(cx_[c], cy_[c], cz_[c]);
+          double best = std::numeric_limits<double>::infinity();
+          for (size_t e = 0; e + 1 < poly_.size(); ++e) {
+            const Vec3 ab = poly_[e + 1] - poly_[e], aq = q - poly_[e];
+            const double l2 = ab.squaredNorm();
+            const double t = l2 > 0 ? std::min(1.0, std::max(0.0, aq.dot(ab) / l2)) : 0.0;
+            best = std::min(best, (aq - t * ab).squaredNorm());
+          }
+          if (best > lim) continue;
+          cand_[o] = cand_[c]; cx_[o] = cx_[c]; cy_[o] = cy_[c]; cz_[o] = cz_[c]; chunk_[o] = Index(o);
+          ++o;
+        }
+        cand_.resize(o); cx_.resize(o); cy_.resize(o); cz_.resize(o); chunk_.resize(o);
+      }
+      masks_.assign(cand_.size() * size_t(wt), 0.0);
+    } else {
+      grid_.for_each_range(lo3 - ext, hi3 + ext, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {
+          if (stamp_[k] != stamp_id_) {
+            stamp_[k] = stamp_id_;
+            slot_[k] = Index(cand_.size());
+            cand_.push_back(k);
+            cx_.push_back(X[k]); cy_.push_back(Y[k]); cz_.push_back(Z[k]);
+          }
+          chunk_.push_back(slot_[k]);
+        }
+      });
+      masks_.resize(cand_.size() * size_t(wt), 0.0);
+    }
+    const size_t nc = chunk_.size();
+    tests_ += nc;
+    gx_.resize(nc); gy_.resize(nc); gz_.resize(nc); gm_.resize(nc);
+    for (size_t c = 0; c < nc; ++c) {
+      const Index sl = chunk_[c];
+      gx_[c] = cx_[sl]; gy_[c] = cy_[sl]; gz_[c] = cz_[sl];
+    }
+    const double* __restrict QX = gx_.data();
+    const double* __restrict QY = gy_.data();
+    const double* __restrict QZ = gz_.data();
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<double>& B = side == 0 ? old_ : new_;
+      const Index count = side == 0 ? no : nn;
+      const Index m0 = q * kBits, m1 = std::min(count, (q + 1) * kBits);
+      if (m0 >= m1) continue;
+      double* __restrict M = gm_.data();
+      std::fill(gm_.begin(), gm_.end(), 0.0);
+      double bit = 1;
+      for (Index m = m0; m < m1; ++m, bit *= 2) {
+        const double px = B[6 * m], py = B[6 * m + 1], pz = B[6 * m + 2];
+        const double nx = B[6 * m + 3], ny = B[6 * m + 4], nz = B[6 * m + 5];
+        // The mask is accumulated as a double (sums of distinct powers of two below
+        // 2^53 are exact): compilers vectorise double selects on any SIMD level.
+        for (size_t c = 0; c < nc; ++c) {
+          const double wx = QX[c] - px, wy = QY[c] - py, wz = QZ[c] - pz;
+          const double hh = wx * nx + wy * ny + wz * nz;
+          const double lat = wx * wx + wy * wy + wz * wz - hh * hh;
+          const double a = std::abs(hh) <= d ? bit : 0.0;
+          M[c] += lat <= r2 ? a : 0.0;
+        }
+      }
+      const size_t woff = size_t(side == 0 ? q : wo + q);
+      for (size_t c = 0; c < nc; ++c) masks_[size_t(chunk_[c]) * size_t(wt) + woff] = M[c];
+    }
+  }
+  long long ddev = 0;
+  for (size_t c = 0; c < cand_.size(); ++c) {
+    const double* M = &masks_[c * size_t(wt)];
+    if (no == nn) {
+      bool same = true;
+      for (Index w = 0; w < wo && same; ++w) same = M[w] == M[wo + w];
+      if (same) continue;  // the same poses cover it: no run can change
+    }
+    const Vec3 q(cx_[c], cy_[c], cz_[c]);
+    const uint64_t cb = has_before_ && covers(tool_, before_p_, before_n_, q) ? 1 : 0;
+    const bool ca = has_after_ && covers(tool_, after_p_, after_n_, q);
+    auto runs = [&](const double* W, Index words, Index len) {
+      int n = 0;
+      uint64_t carry = cb;
+      for (Index w = 0; w < words; ++w) {
+        const uint64_t x = uint64_t(W[w]);
+        n += popcount64(x & ~((x << 1) | carry));
+        carry = (x >> (kBits - 1)) & 1;
+      }
+      const Index lw = (len - 1) / kBits, lb = (len - 1) % kBits;
+      if (ca && !((uint64_t(W[lw]) >> lb) & 1)) ++n;
+      return n;
+    };
+    const int delta = runs(M + wo, wn, nn) - runs(M, wo, no);
+    if (delta == 0) continue;
+    const Index k = cand_[c];
+    const int ncount = n_[k] + delta;
+    ddev += dev_of(ncount) - dev_of(n_[k]);
+    changed_.push_back({k, ncount});
+  }
+  return ddev;
+}
+
+int IncrementalCoverage::popcount64(uint64_t x) {
+  x = x - ((x >> 1) & 0x5555555555555555ULL);
+  x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+  return int((x * 0x0101010101010101ULL) >> 56);
+}
+
+void IncrementalCoverage::commit() {
+  if (!pending_) return;
+  pending_ = false;
+  for (Index i = 0; i < pcount_; ++i) {
+    pos_[pj_ + i] = pp_[i];
+    nrm_[pj_ + i] = pn_[i];
+  }
+  for (const auto& [k, nc] : changed_) {
+    add_hist(hist_, n_[k], -1);
+    add_hist(hist_, nc, +1);
+    n_[k] = nc;
+  }
+  while (hist_.size() > 1 && hist_.back() == 0) hist_.pop_back();
+  dev_ = pdev_;
+}
+
+double IncrementalCoverage::cost() const {
+  if (N_ == 0) return 0;
+  double dev = 0;
+  for (size_t c = 0; c < hist_.size(); ++c) dev += double(hist_[c]) * (c == 0 ? 1.0 : double(c) - 1.0);
+  return dev / double(N_);
+}
+
+Path IncrementalCoverage::path(const Path& like) const {
+  Path out = like;
+  for (Index i = 0; i < Index(pos_.size()); ++i) {
+    out.waypoints[i].position = pos_[i];
+    out.waypoints[i].normal = nrm_[i];
+  }
+  return out;
+}
+
+void IncrementalCoverage::add_hist(std::vector<size_t>& h, int v, int s) {
+  if (size_t(v) >= h.size()) h.resize(size_t(v) + 1, 0);
+  h[size_t(v)] += size_t(s);  // wraps correctly for s = -1 on a positive count
+}
+
+Index IncrementalCoverage::slot_size(const Vec3& a, const Vec3* b) const {
+  if (!b) return 1;
+  return Index(std::max(1.0, std::ceil((*b - a).norm() / h_)));
+}
+
+void IncrementalCoverage::slot_pose(Index k, Index m, const Vec3& a, const Vec3& an, const Vec3* b, const Vec3* bn, Vec3& p,
+                      Vec3& n) {
+  if (!b) { p = a; n = an; return; }
+  const double t = double(k) / m;
+  p = (1 - t) * a + t * *b;
+  const Vec3 v = (1 - t) * an + t * *bn;
+  const double len = v.norm();
+  n = len > 1e-9 ? Vec3(v / len) : an;
+}
+
+namespace detail {
+
+// Buckets of waypoints in a dense 3-D grid (cell `cell`), updated as waypoints move.
+class WaypointBuckets {
+ public:
+  void build(const std::vector<Vec3>& pts, const Eigen::AlignedBox3d& bounds, double cell) {
+    origin_ = bounds.min();
+    const Vec3 ext = bounds.max() - bounds.min();
+    cell_ = cell;
+    for (;;) {
+      double total = 1;
+      for (int k = 0; k < 3; ++k) total *= std::floor(ext[k] / cell_) + 1;
+      if (total <= 4e6) break;
+      cell_ *= 1.25;
+    }
+    for (int k = 0; k < 3; ++k) dims_[k] = int(std::floor(ext[k] / cell_)) + 1;
+    cells_.assign(size_t(dims_[0]) * dims_[1] * dims_[2], {});
+    where_.assign(pts.size(), 0);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      where_[i] = cell_index(pts[i]);
+      cells_[where_[i]].push_back(Index(i));
+    }
+  }
+  void move(Index i, const Vec3& p) {
+    const size_t c = cell_index(p);
+    if (c == where_[size_t(i)]) return;
+    auto& v = cells_[where_[size_t(i)]];
+    v.erase(std::find(v.begin(), v.end(), i));
+    cells_[c].push_back(i);
+    where_[size_t(i)] = c;
+  }
+  template <class F>
+  void for_each_near(const Vec3& p, double radius, F&& f) const {
+    int c0[3], c1[3];
+    for (int k = 0; k < 3; ++k) {
+      c0[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - radius - origin_[k]) / cell_))));
+      c1[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] + radius - origin_[k]) / cell_))));
+    }
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x)
+          for (Index i : cells_[(size_t(z) * dims_[1] + y) * dims_[0] + x]) f(i);
+  }
+
+ private:
+  size_t cell_index(const Vec3& p) const {
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - origin_[k]) / cell_))));
+    return (size_t(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0];
+  }
+  Vec3 origin_ = Vec3::Zero();
+  double cell_ = 1;
+  int dims_[3] = {1, 1, 1};
+  std::vector<std::vector<Index>> cells_;
+  std::vector<size_t> where_;
+};
+
+// Turning angle at waypoint i of a polyline (0 at segment ends).
+inline double turn_at(const Vec3* prev, const Vec3& cur, const Vec3* next) {
+  if (!prev || !next) return 0;
+  const Vec3 a = cur - *prev, b = *next - cur;
+  const double la = a.norm(), lb = b.norm();
+  if (!(la > 0) || !(lb > 0)) return 0;
+  return std::acos(std::max(-1.0, std::min(1.0, a.dot(b) / (la * lb))));
+}
+
+// 2-D segment intersection (proper or touching) of p0p1 and q0q1.
+inline bool segments_cross_2d(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1) {
+  auto orient = [](const Vec2& a, const Vec2& b, const Vec2& c) {
+    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  };
+  const double d1 = orient(q0, q1, p0), d2 = orient(q0, q1, p1), d3 = orient(p0, p1, q0), d4 = orient(p0, p1, q1);
+  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+}  // namespace detail
+
+Path relax_path_spacing(const Surface& surface, const Path& in, const Tool& tool, int iterations, double spacing,
+                        double smoothing) {
+  Path path = in;
+  const Index W = path.size();
+  if (W < 3 || iterations <= 0) return path;
+  const double r = tool.radius, target = spacing * r;
+  const double reach = 1.5 * target;     // neighbours farther than this do not count
+  const double exclude = 1.3 * target;   // path parts nearer along the path are "the same part"
+  const double max_move = 0.1 * r;       // per round
+  std::vector<Index> seg(static_cast<size_t>(W));
+  for (Index s = 0; s < path.num_segments(); ++s)
+    for (Index i = path.segment_offsets[s]; i < path.segment_offsets[s + 1]; ++i) seg[i] = s;
+  std::vector<double> arc(static_cast<size_t>(W), 0.0);
+  std::vector<Vec3> P(static_cast<size_t>(W)), N(static_cast<size_t>(W)), next(static_cast<size_t>(W));
+  Eigen::AlignedBox3d bounds;
+  bounds.setEmpty();
+  for (Index i = 0; i < W; ++i) bounds.extend(path.waypoints[i].position);
+  bounds.min() -= Vec3::Constant(2 * reach);
+  bounds.max() += Vec3::Constant(2 * reach);
+  for (int it = 0; it < iterations; ++it) {
+    for (Index i = 0; i < W; ++i) {
+      P[i] = path.waypoints[i].position;
+      N[i] = path.waypoints[i].normal;
+      arc[i] = (i > 0 && seg[i] == seg[i - 1]) ? arc[i - 1] + (P[i] - P[i - 1]).norm() : 0.0;
+    }
+    detail::WaypointBuckets buckets;
+    buckets.build(P, bounds, reach);
+    for (Index i = 0; i < W; ++i) {
+      next[i] = P[i];
+      const bool end = i == 0 || i + 1 == W || seg[i - 1] != seg[i] || seg[i + 1] != seg[i];
+      if (end) continue;
+      Vec3 t = P[i + 1] - P[i - 1];
+      t -= t.dot(N[i]) * N[i];
+      if (!(t.norm() > 0)) continue;
+      t.normalize();
+      const Vec3 side = N[i].cross(t);
+      double left = std::numeric_limits<double>::infinity(), right = left;
+      buckets.for_each_near(P[i], reach, [&](Index k) {
+        if (seg[k] == seg[i] && std::abs(arc[k] - arc[i]) <= exclude) return;
+        if (N[k].dot(N[i]) < 0.3) return;  // another sheet of the surface
+        for (Index e = k - 1; e <= k; ++e) {
+          if (e < 0 || e + 1 >= W || seg[e] != seg[e + 1]) continue;
+          if (seg[e] == seg[i] && (std::abs(arc[e] - arc[i]) <= exclude || std::abs(arc[e + 1] - arc[i]) <= exclude)) continue;
+          const Vec3 a = P[e], b = P[e + 1];
+          const Vec3 ab = b - a;
+          const double l2 = ab.squaredNorm();
+          const double u = l2 > 0 ? std::max(0.0, std::min(1.0, (P[i] - a).dot(ab) / l2)) : 0.0;
+          const Vec3 v = a + u * ab - P[i];
+          const double lat = v.dot(side), lon = v.dot(t);
+          if (std::abs(lon) > 0.5 * std::abs(lat)) continue;  // not beside this waypoint
+          if (v.norm() > reach) continue;
+          if (lat > 0) left = std::min(left, lat);
+          else right = std::min(right, -lat);
+        }
+      });
+      double move = 0;
+      const bool hl = std::isfinite(left), hr = std::isfinite(right);
+      if (hl && hr) move = 0.5 * (left - right);
+      else if (hl) move = left - target;
+      else if (hr) move = target - right;
+      move = std::max(-max_move, std::min(max_move, 0.5 * move));
+      Vec3 q = P[i] + move * side;
+      // Laplacian smoothing (pulls towards the neighbours' midpoint)
+      q += smoothing * (0.5 * (P[i - 1] + P[i + 1]) - P[i]);
+      next[i] = q;
+    }
+    for (Index i = 0; i < W; ++i) {
+      if (next[i] == P[i]) continue;
+      const SurfacePoint sp = surface.closest_point(next[i]);
+      path.waypoints[i].position = sp.position;
+      path.waypoints[i].normal = sp.normal;
+    }
+  }
+  return path;
+}
+
+Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& prm, Path& out,
+                     OptimiseReport* report) {
+  auto t_start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(); };
+  if (!(tool.radius > 0) || !std::isfinite(tool.radius) || !(tool.depth > 0) || !std::isfinite(tool.depth))
+    return error(Code::invalid_argument, "optimise: tool radius r and depth d must be positive finite numbers");
+  if (!(prm.step > 0) || !std::isfinite(prm.step))
+    return error(Code::invalid_argument, "optimise: step must be a positive finite number (relative to r)");
+  if (!(prm.max_edge >= 0) || !std::isfinite(prm.max_edge))
+    return error(Code::invalid_argument, "optimise: max_edge must be >= 0 and finite (0 = keep the waypoints)");
+  if (!(prm.time_limit >= 0) || !std::isfinite(prm.time_limit))
+    return error(Code::invalid_argument, "optimise: time_limit must be >= 0 and finite (0 = none)");
+  if (prm.samples == 0 && (!(prm.samples_per_disc > 0) || !std::isfinite(prm.samples_per_disc) || prm.min_samples < 1 ||
+                           prm.max_samples < prm.min_samples))
+    return error(Code::invalid_argument, "optimise: samples_per_disc must be positive and 1 <= min_samples <= max_samples");
+  if (!(prm.iterations_per_waypoint >= 0) || !std::isfinite(prm.iterations_per_waypoint))
+    return error(Code::invalid_argument, "optimise: iterations_per_waypoint must be >= 0 and finite");
+  if (!(prm.along_fraction >= 0 && prm.along_fraction <= 1) || !(prm.targeted_fraction >= 0 && prm.targeted_fraction <= 1))
+    return error(Code::invalid_argument, "optimise: along_fraction and targeted_fraction must lie in [0, 1]");
+  if (prm.over_penalty < 0 || prm.over_penalty > 1000)
+    return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
+  if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
+    return error(Code::invalid_argument, "optimise: fold_angle_deg must lie in (0, 180]");
+  {
+    EvalParams ep;
+    ep.tool = tool;
+    if (Status st = check_eval_arguments(surface, in, ep); !st) return st;
+  }
+  const double r = tool.radius;
+  Path path = prm.max_edge > 0 ? refine_path(surface, in, prm.max_edge * r) : in;
+  // waypoint normals: the surface's (zero normals in the input mean "the surface's")
+  for (Waypoint& w : path.waypoints)
+    if (!(w.normal.squaredNorm() > 0)) w.normal = surface.closest_point(w.position).normal;
+  if (prm.relax_iterations > 0)
+    path = relax_path_spacing(surface, path, tool, prm.relax_iterations, prm.relax_spacing, prm.relax_smoothing);
+  const Index W = path.size();
+  // dense-pose spacing as the metrics choose it for this path
+  const double h = prm.pose_spacing > 0 ? prm.pose_spacing * r : std::max(r / 20, std::min(r / 10, path.length() / 2000));
+  const double disc = 3.14159265358979323846 * r * r;
+  const size_t n_samples =
+      prm.samples > 0 ? prm.samples
+                      : size_t(std::min(double(prm.max_samples),
+                                        std::max(double(prm.min_samples), std::round(prm.samples_per_disc * surface.area() / disc))));
+  auto draw = [&](size_t n, uint64_t seed, std::vector<Vec3>& out_samples) {
+    if (prm.even_samples) {
+      even_samples(surface, n, seed, out_samples);
+    } else {
+      std::vector<SurfacePoint> sp;
+      surface.sample(n, seed, sp);
+      out_samples.resize(sp.size());
+      for (size_t i = 0; i < sp.size(); ++i) out_samples[i] = sp[i].position;
+    }
+  };
+  std::vector<Vec3> samples;
+  draw(n_samples, prm.seed, samples);
+  IncrementalCoverage fc, fcc;
+  fc.init(path, tool, samples, h);
+  if (prm.over_penalty > 0) fc.set_over_penalty(prm.over_penalty);
+  const size_t coarse_n = prm.screen_samples > 0 ? std::min(prm.screen_samples, n_samples) : 0;
+  const bool screen = coarse_n > 0 && coarse_n < n_samples;
+  if (screen) {
+    std::vector<Vec3> cs;
+    draw(coarse_n, prm.seed ^ 0x636f61727365ULL, cs);
+    fcc.init(path, tool, cs, h);
+    if (prm.over_penalty > 0) fcc.set_over_penalty(prm.over_penalty);
+  }
+  OptimiseReport rep;
+  rep.waypoints_before = Index(in.size());
+  rep.waypoints_after = W;
+  rep.cost_before = fc.cost();
+
+  // fold-back limits: max(fold angle, the refined input's own turn) per waypoint
+  const double fold = prm.fold_angle_deg * 3.14159265358979323846 / 180;
+  std::vector<double> limit(static_cast<size_t>(W));
+  auto turn = [&](Index i, Index moved, const Vec3& mp) {
+    const Index f = fc.seg_first(i), l = fc.seg_last(i);
+    if (i <= f || i >= l) return 0.0;
+    auto P = [&](Index k) -> const Vec3& { return k == moved ? mp : fc.position(k); };
+    return detail::turn_at(&P(i - 1), P(i), &P(i + 1));
+  };
+  for (Index i = 0; i < W; ++i) limit[i] = std::max(fold, turn(i, kNone, Vec3::Zero()) + 1e-9);
+  // waypoint buckets for crossings and for targeted proposals
+  double max_edge_len = 0;
+  for (Index i = 0; i + 1 < W; ++i)
+    if (fc.seg_last(i) > i) max_edge_len = std::max(max_edge_len, (fc.position(i + 1) - fc.position(i)).norm());
+  const double edge_cap = std::max(1.5 * max_edge_len, 0.5 * r);  // moves may not stretch an edge beyond
+  Eigen::AlignedBox3d bounds = surface.bounds();
+  for (Index i = 0; i < W; ++i) bounds.extend(fc.position(i));
+  bounds.min() -= Vec3::Constant(r);
+  bounds.max() += Vec3::Constant(r);
+  std::vector<Vec3> wp(static_cast<size_t>(W));
+  for (Index i = 0; i < W; ++i) wp[i] = fc.position(i);
+  detail::WaypointBuckets buckets;
+  buckets.build(wp, bounds, std::max(edge_cap, r / 2));
+
+  // Moved waypoints of the current proposal: [m0, m0 + mc) at mp[], mn[].
+  Index m0 = 0, mc = 0;
+  std::vector<Vec3> mp, mn;
+  auto at = [&](Index k, bool moved) -> const Vec3& {
+    return (moved && k >= m0 && k < m0 + mc) ? mp[size_t(k - m0)] : fc.position(k);
+  };
+  // Turning angle at waypoint i (0 at segment ends), before or after the move.
+  auto turn_m = [&](Index i, bool moved) {
+    if (i <= fc.seg_first(i) || i >= fc.seg_last(i)) return 0.0;
+    return detail::turn_at(&at(i - 1, moved), at(i, moved), &at(i + 1, moved));
+  };
+  // Crossings between the moved range's edges and path edges near them (projected on
+  // the tangent plane at the moved waypoint of each edge), before or after the move.
+  auto crossings = [&](bool moved) {
+    int count = 0;
+    const Index f = fc.seg_first(m0), l = fc.seg_last(m0);
+    for (Index e0 = std::max(f, m0 - 1); e0 < std::min(l, m0 + mc); ++e0) {
+      const Index e1 = e0 + 1;
+      const Vec3& C = at(e0, moved);
+      const Vec3& D = at(e1, moved);
+      const Vec3 nj = fc.normal(e0 >= m0 ? e0 : e1);
+      const Vec3 ex = nj.unitOrthogonal(), ey = nj.cross(ex);
+      auto to2 = [&](const Vec3& v) { return Vec2((v - C).dot(ex), (v - C).dot(ey)); };
+      const Vec2 c2 = to2(C), d2 = to2(D);
+      buckets.for_each_near(C, 2 * edge_cap, [&](Index a) {
+        // edges (a, a+1) with a in the neighbourhood (each edge once: by its first end)
+        if (a >= fc.seg_last(a)) return;
+        const Index b = a + 1;
+        if (a == e0 || a == e1 || b == e0 || b == e1) return;  // adjacent edges
+        // an edge of the moved range is checked from its own side once
+        if (a >= std::max(f, m0 - 1) && a < std::min(l, m0 + mc) && a < e0) return;
+        if (fc.normal(a).dot(nj) < 0.3) return;  // another sheet of the surface
+        const Vec3& A = at(a, moved);
+        const Vec3& B = at(b, moved);
+        if ((A - C).norm() > 3 * edge_cap) return;  // far in 3-D
+        if (detail::segments_cross_2d(to2(A), to2(B), c2, d2)) ++count;
+      });
+    }
+    return count;
+  };
+
+  Rng rng(prm.seed ^ 0x9e3779b97f4a7c15ULL);
+  const size_t budget = prm.iterations > 0 ? prm.iterations : size_t(prm.iterations_per_waypoint * double(W));
+  const size_t trace_every = std::max<size_t>(1, budget / 50);
+  rep.trace.push_back({0, 0.0, fc.cost()});
+  const std::vector<int>& counts = fc.counts_sorted();
+  size_t N = fc.num_samples();
+  const double pi = 3.14159265358979323846;
+  size_t it = 0;
+  Status result = Status::Ok();
+  for (; it < budget; ++it) {
+    if (prm.progress_every > 0 && it % prm.progress_every == 0 && it > 0) {
+      if (prm.progress && !prm.progress("optimise", double(it) / double(budget))) {
+        result = error(Code::cancelled, "optimise: cancelled by the progress callback after " + std::to_string(it) + " proposals");
+        break;
+      }
+      if (prm.time_limit > 0 && elapsed() >= prm.time_limit) { rep.stopped_by_time = true; break; }
+    }
+    if ((it + 1) % trace_every == 0) rep.trace.push_back({it + 1, elapsed(), fc.cost()});
+    if (prm.resample_every > 0 && it > 0 && it % prm.resample_every == 0) {
+      // new samples: the path cannot fit itself to one sample set
+      const uint64_t es = detail::mix_seed(prm.seed, 100 + it / prm.resample_every);
+      draw(n_samples, es, samples);
+      fc.resample(samples);
+      if (screen) {
+        draw(coarse_n, es ^ 0x636f61727365ULL, samples);
+        fcc.resample(samples);
+      }
+      N = fc.num_samples();
+    }
+    // choose the waypoint and the direction
+    Index j = kNone;
+    double sign = 0;  // for targeted moves: +1 towards the sample, -1 away
+    Vec3 target = Vec3::Zero();
+    if (prm.targeted_fraction > 0 && rng.uniform() < prm.targeted_fraction) {
+      for (int tries = 0; tries < 32; ++tries) {
+        const Index k = Index(rng.below(N));
+        if (counts[k] == 1) continue;
+        target = fc.sample_point(k);
+        double best = std::numeric_limits<double>::infinity();
+        buckets.for_each_near(target, r, [&](Index i) {
+          const double d2 = (fc.position(i) - target).squaredNorm();
+          if (d2 < best || (d2 == best && i < j)) { best = d2; j = i; }
+        });
+        if (j != kNone) { sign = counts[k] == 0 ? 1 : -1; break; }
+      }
+    }
+    if (j == kNone) j = Index(rng.below(size_t(W)));
+    const Index f = fc.seg_first(j), l = fc.seg_last(j);
+    if (f == l) continue;
+    // lateral direction at waypoint i (normal x path tangent)
+    auto frame = [&](Index i, Vec3& tg, Vec3& side) {
+      const Vec3& ni = fc.normal(i);
+      tg = fc.position(std::min(l, i + 1)) - fc.position(std::max(f, i - 1));
+      tg -= tg.dot(ni) * ni;
+      if (!(tg.norm() > 0)) return false;
+      tg.normalize();
+      side = ni.cross(tg);
+      return true;
+    };
+    Vec3 tg, side;
+    if (!frame(j, tg, side)) continue;
+    const double dist = prm.step * r * rng.uniform();
+    const bool section = prm.section_fraction > 0 && prm.section_max > 0 && rng.uniform() < prm.section_fraction;
+    const Index w = section ? Index(1 + rng.below(size_t(prm.section_max))) : 0;
+    bool along = false;
+    double s = 1;  // sign of the move along `side` (or along tg)
+    if (sign != 0) {
+      s = ((target - fc.position(j)).dot(side) >= 0 ? 1.0 : -1.0) * sign;
+    } else {
+      along = !section && rng.uniform() < prm.along_fraction;
+      s = rng.uniform() < 0.5 ? 1.0 : -1.0;
+    }
+    m0 = std::max(f, j - w);
+    const Index m1 = std::min(l, j + w);
+    mc = m1 - m0 + 1;
+    mp.resize(size_t(mc));
+    mn.resize(size_t(mc));
+    bool bad = false;
+    for (Index i = m0; i <= m1 && !bad; ++i) {
+      Vec3 dir;
+      if (i == j) {
+        dir = along ? tg : side;
+      } else {
+        Vec3 ti, si;
+        if (!frame(i, ti, si)) { bad = true; break; }
+        dir = si.dot(side) >= 0 ? si : Vec3(-si);
+      }
+      // weight: 1 at j, falling as cos^2 to 0 one waypoint beyond the range
+      const double u = double(i - j) / double(w + 1);
+      const double c = std::cos(0.5 * pi * u);
+      const SurfacePoint sp = surface.closest_point(fc.position(i) + (s * dist * c * c) * dir);
+      if (!finite3(sp.position)) { bad = true; break; }
+      mp[size_t(i - m0)] = sp.position;
+      mn[size_t(i - m0)] = sp.normal;
+    }
+    if (bad) continue;
+    // edge length cap (keeps the crossing search local)
+    for (Index e = std::max(f, m0 - 1); e < std::min(l, m1 + 1) && !bad; ++e)
+      if ((at(e + 1, true) - at(e, true)).norm() > edge_cap) bad = true;
+    if (bad) continue;
+    // two-level evaluation: the coarse model (fewer samples) screens the proposal first
+    if (screen) {
+      const long long devc = fcc.propose_range(m0, mc, mp.data(), mn.data());
+      if (devc > fcc.dev()) continue;
+      ++rep.screened;
+    }
+    const long long dev = fc.propose_range(m0, mc, mp.data(), mn.data());
+    bool accept = dev < fc.dev();
+    if (!accept && dev == fc.dev() && prm.smooth_ties) {
+      double before = 0, after = 0;
+      for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) {
+        const double a0 = turn_m(i, false), a1 = turn_m(i, true);
+        before += a0 * a0;
+        after += a1 * a1;
+      }
+      accept = after < before;
+    }
+    if (!accept) continue;
+    // fold-backs and crossings
+    bool ok = true;
+    for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1) && ok; ++i)
+      if (turn_m(i, true) > limit[i]) ok = false;
+    if (ok && crossings(true) > crossings(false)) ok = false;
+    if (!ok) { ++rep.rejected_fold; continue; }
+    fc.commit();
+    if (screen) fcc.commit();
+    for (Index i = m0; i <= m1; ++i) buckets.move(i, mp[size_t(i - m0)]);
+    ++rep.accepted;
+  }
+  rep.proposals = it;
+  rep.samples_tested = fc.samples_tested() + fcc.samples_tested();
+  rep.seconds = elapsed();
+  rep.cost_after = fc.cost();
+  rep.trace.push_back({it, rep.seconds, fc.cost()});
+  out = fc.path(path);
+  if (report) *report = std::move(rep);
+  return result;
+}
+
+
+// ---- plan_path ----------------------------------------------------------------------
+
+namespace detail {
+inline double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+}  // namespace detail
+
+uint64_t plan_optimise_seed(uint64_t seed) { return detail::mix_seed(seed, 1); }
+uint64_t plan_eval_seed(uint64_t seed) { return detail::mix_seed(seed, 2); }
+uint64_t plan_search_seed(uint64_t seed) { return detail::mix_seed(seed, 3); }
+
+Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res) {
+  res = PlanResult();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Tool& tool = prm.tool;
+  if (!(tool.radius > 0) || !std::isfinite(tool.radius) || !(tool.depth > 0) || !std::isfinite(tool.depth))
+    return error(Code::invalid_argument, "plan: tool radius r and depth d must be positive finite numbers (got r = " +
+                                             std::to_string(tool.radius) + ", d = " + std::to_string(tool.depth) + ")");
+  if (!(prm.edge_length >= 0) || !std::isfinite(prm.edge_length))
+    return error(Code::invalid_argument, "plan: edge_length must be >= 0 and finite (0 = automatic)");
+  const ResolutionParams& rp = prm.resolution;
+  if (!(rp.min_rel > 0) || !(rp.max_rel > rp.min_rel) || !std::isfinite(rp.max_rel))
+    return error(Code::invalid_argument, "plan: resolution bracket needs 0 < min_rel < max_rel (finite)");
+  if (!(rp.rel_step > 0 && rp.rel_step < 1)) return error(Code::invalid_argument, "plan: resolution rel_step must lie in (0, 1)");
+  if (!(rp.trial_fraction >= 0 && rp.trial_fraction <= 1))
+    return error(Code::invalid_argument, "plan: resolution trial_fraction must lie in [0, 1]");
+  if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
+  if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
+  const double r = tool.radius;
+  res.optimise_seed = plan_optimise_seed(prm.seed);
+  res.eval_seed = plan_eval_seed(prm.seed);
+  const uint64_t search_seed = plan_search_seed(prm.seed);
+  auto report = [&](const char* stage, double f) { return !prm.progress || prm.progress(stage, f); };
+  auto cancelled = [](const char* stage) { return error(Code::cancelled, std::string("plan: cancelled during ") + stage); };
+  const MeshSurface* mesh_surface = dynamic_cast<const MeshSurface*>(&surface);
+
+  // mesh at edge L (timed as remeshing)
+  auto make_mesh = [&](double L, Mesh& m) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    Status st;
+    if (mesh_surface) {
+      RemeshParams rm = prm.remesh;
+      rm.target_edge_length = L;
+      st = remesh(mesh_surface->mesh(), rm, m);
+    } else {
+      st = surface.tessellate(L, m);
+    }
+    res.timings.remesh += detail::seconds_since(t);
+    return st;
+  };
+  SkeletonParams sp;
+  sp.strategy = prm.strategy;
+  sp.direction = prm.direction;
+  sp.surface = &surface;
+  auto make_skeleton = [&](const Mesh& m, Path& p, SkeletonInfo* info) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    Status st = coverage_skeleton(m, sp, p, info);
+    res.timings.skeleton += detail::seconds_since(t);
+    return st;
+  };
+  OptimiseParams op = prm.optimise;
+  op.seed = res.optimise_seed;
+
+  double L = prm.edge_length;
+  Mesh mesh;
+  Path skeleton, start;  // start: where the final optimisation begins
+  size_t used_iterations = 0;
+  if (L > 0) {
+    if (!report("remesh", 0)) return cancelled("remesh");
+    if (Status st = make_mesh(L, mesh); !st) return st;
+  } else {
+    // step 1: bisection on U - O of the skeleton
+    const auto ts = std::chrono::steady_clock::now();
+    EvalParams ep;
+    ep.tool = tool;
+    ep.samples = rp.samples;
+    ep.seed = search_seed;
+    ep.keep_samples = false;
+    std::vector<ResolutionTrial> trials;
+    auto trial = [&](double rel, ResolutionTrial& t, Mesh* keep) -> Status {
+      t = ResolutionTrial();
+      t.edge_length = rel * r;
+      Mesh m;
+      if (Status st = make_mesh(t.edge_length, m); !st) return st;
+      t.faces = m.num_faces();
+      Path p;
+      if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+      EvalResult e;
+      if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+      t.U = e.U; t.O = e.O; t.cost = e.cost;
+      if (keep) *keep = std::move(m);
+      return Status::Ok();
+    };
+    double lo = rp.min_rel, hi = rp.max_rel;
+    ResolutionTrial tlo, thi;
+    if (Status st = trial(lo, tlo, nullptr); !st) return st;
+    if (Status st = trial(hi, thi, nullptr); !st) return st;
+    trials.push_back(tlo);
+    trials.push_back(thi);
+    double crossing;
+    if (tlo.U - tlo.O >= 0) crossing = lo;
+    else if (thi.U - thi.O <= 0) crossing = hi;
+    else {
+      for (int k = 0; k < rp.bisection_steps; ++k) {
+        if (!report("resolution", 0.5 * (k + 1) / rp.bisection_steps)) return cancelled("resolution");
+        const double mid = std::sqrt(lo * hi);  // geometric: L spans a ratio, not an interval
+        ResolutionTrial tm;
+        if (Status st = trial(mid, tm, nullptr); !st) return st;
+        trials.push_back(tm);
+        if (tm.U - tm.O < 0) { lo = mid; tlo = tm; } else { hi = mid; thi = tm; }
+      }
+      // the side nearer to U = O
+      crossing = std::abs(tlo.U - tlo.O) <= std::abs(thi.U - thi.O) ? lo : hi;
+    }
+    // step 2: candidates (distinct meshes) at the crossing and finer, short optimisations
+    std::vector<double> cands;
+    std::vector<Index> faces_seen;
+    double rel = crossing;
+    for (int c = 0; c <= rp.finer && rel >= rp.min_rel * 0.999; ) {
+      ResolutionTrial t;
+      Mesh m;
+      if (Status st = trial(rel, t, &m); !st) return st;
+      if (std::find(faces_seen.begin(), faces_seen.end(), t.faces) == faces_seen.end()) {
+        faces_seen.push_back(t.faces);
+        trials.push_back(t);
+        cands.push_back(rel);
+        ++c;
+      }
+      rel *= rp.rel_step;
+      if (rel < rp.min_rel) break;
+    }
+    // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
+    const bool auto_budget = prm.optimise.iterations == 0;
+    const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
+    const bool run_trials = auto_budget ? rp.trial_fraction * prm.optimise.iterations_per_waypoint >= 1 : trial_budget > 0;
+    double best_cost = std::numeric_limits<double>::infinity();
+    Index best = kNone;
+    if (cands.size() == 1 || !run_trials) {
+      best = Index(trials.size() - cands.size());
+    } else {
+      for (size_t c = 0; c < cands.size(); ++c) {
+        if (!report("resolution", 0.5 + 0.5 * double(c) / cands.size())) return cancelled("resolution");
+        ResolutionTrial& t = trials[trials.size() - cands.size() + c];
+        Mesh m;
+        if (Status st = make_mesh(t.edge_length, m); !st) return st;
+        Path p, o;
+        if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+        OptimiseParams top = op;
+        top.iterations = auto_budget ? 0 : trial_budget;
+        top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
+        top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
+        top.progress = nullptr;
+        OptimiseReport orep;
+        const auto to = std::chrono::steady_clock::now();
+        if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
+        res.timings.optimise += detail::seconds_since(to);
+        t.optimised_cost = orep.cost_after;
+        if (orep.cost_after < best_cost) {
+          used_iterations = orep.proposals;  // of the winner, whose path continues
+          best_cost = orep.cost_after;
+          best = Index(trials.size() - cands.size() + c);
+          start = std::move(o);
+        }
+      }
+    }
+    L = trials[best].edge_length;
+    res.resolution = trials;
+    // the search's own remeshing, skeletons and short optimisations count as "resolution"
+    res.timings.resolution = detail::seconds_since(ts);
+    res.timings.remesh = res.timings.skeleton = res.timings.optimise = 0;
+    if (Status st = make_mesh(L, mesh); !st) return st;
+  }
+  res.edge_length = L;
+  // subdivision (timed for the record; the skeleton walks the sub-facets implicitly)
+  {
+    const auto t = std::chrono::steady_clock::now();
+    Mesh quads;
+    if (Status st = subdivide(mesh, quads); !st) return st;
+    res.timings.subdivide = detail::seconds_since(t);
+  }
+  if (!report("skeleton", 0)) return cancelled("skeleton");
+  if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) return st;
+  // optimisation (continuing from the winning trial, if any, with the rest of the budget)
+  {
+    OptimiseParams fop = op;
+    if (prm.optimise.iterations > 0) {
+      fop.iterations = prm.optimise.iterations > used_iterations ? prm.optimise.iterations - used_iterations : 0;
+      if (fop.iterations == 0) fop.iterations = 1;  // 0 would mean automatic
+    } else if (!start.waypoints.empty()) {
+      fop.iterations_per_waypoint = (1 - rp.trial_fraction) * op.iterations_per_waypoint;
+    }
+    if (op.time_limit > 0) fop.time_limit = std::max(0.0, op.time_limit - res.timings.optimise);
+    if (!start.waypoints.empty()) fop.relax_iterations = 0;  // done in the trial
+    fop.progress = [&](const char* stage, double f) { return report(stage, f); };
+    if (!report("optimise", 0)) return cancelled("optimise");
+    const auto to = std::chrono::steady_clock::now();
+    Status st = optimise_path(surface, start.waypoints.empty() ? skeleton : start, tool, fop, res.path, &res.optimise);
+    res.timings.optimise += detail::seconds_since(to);
+    res.optimise.proposals += used_iterations;  // the winning trial's proposals too
+    if (st.code == Code::cancelled) return cancelled("optimise");
+    if (!st) return st;
+  }
+  // fresh evaluation
+  if (!report("evaluate", 0)) return cancelled("evaluate");
+  {
+    const auto t = std::chrono::steady_clock::now();
+    EvalParams ep;
+    ep.tool = tool;
+    ep.samples = prm.eval_samples;
+    ep.seed = res.eval_seed;
+    if (Status st = evaluate_coverage(surface, res.path, ep, res.eval); !st) return st;
+    ep.keep_samples = false;
+    if (Status st = evaluate_coverage(surface, skeleton, ep, res.skeleton_eval); !st) return st;
+    res.timings.evaluate = detail::seconds_since(t);
+  }
+  res.skeleton = std::move(skeleton);
+  res.mesh = std::move(mesh);
+  if (mesh_surface) {
+    res.surface_mesh = mesh_surface->mesh();
+  } else if (Status st = surface.tessellate(prm.surface_mesh_rel * r, res.surface_mesh); !st) {
+    res.surface_mesh.clear();  // pictures only: not an error of the plan
+  }
+  res.timings.total = detail::seconds_since(t0);
+  report("evaluate", 1);
+  return Status::Ok();
 }
 
 }  // namespace nuc

@@ -530,6 +530,11 @@ bool write_result(R* out, R& r, std::string& err, const char* type) {
   return true;
 }
 
+nuc::ProgressFn progress_of(nuc_progress_fn fn, void* user) {
+  if (!fn) return nuc::ProgressFn();
+  return [fn, user](const char* stage, double fraction) { return fn(user, stage, fraction) == 0; };
+}
+
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
 
 void put_point(const nuc::SurfacePoint& sp, double* out6) {
@@ -560,6 +565,87 @@ nuc_status nuc_mesh_load_memory(nuc_mesh* m, const void* data, size_t size, cons
     if (st.ok()) st = nuc::validate(tmp).status();
     if (st.ok()) m->mesh = std::move(tmp);
     return record(&m->last_error, st);
+  });
+}
+
+// ---- remesh -------------------------------------------------------------------------
+void nuc_remesh_params_default(nuc_remesh_params* p) {
+  if (!p) return;
+  const nuc::RemeshParams d;
+  std::memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->target_edge_length = d.target_edge_length;
+  p->iterations = d.iterations;
+  p->feature_angle_deg = d.feature_angle_deg;
+  p->corner_angle_deg = d.corner_angle_deg;
+  p->project = d.project;
+  p->max_faces = d.max_faces;
+}
+
+nuc_status nuc_remesh(nuc_mesh* m, const nuc_remesh_params* params, nuc_mesh* out, nuc_remesh_report* report) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!out) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null output mesh");
+  return guard(&m->last_error, [&] {
+    nuc_remesh_params p;
+    if (!read_params(params, p, nuc_remesh_params_default, m->last_error, "nuc_remesh_params"))
+      return NUC_ERROR_INVALID_ARGUMENT;
+    if (report && (report->struct_size < sizeof(uint32_t) || report->struct_size > 65536)) {
+      m->last_error = "nuc_remesh_report.struct_size must be set to sizeof(nuc_remesh_report)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::RemeshParams rp;
+    rp.target_edge_length = p.target_edge_length;
+    rp.iterations = p.iterations;
+    rp.feature_angle_deg = p.feature_angle_deg;
+    rp.corner_angle_deg = p.corner_angle_deg;
+    rp.project = p.project != 0;
+    rp.max_faces = size_t(std::min<uint64_t>(p.max_faces, std::numeric_limits<size_t>::max()));
+    rp.progress = progress_of(p.progress, p.progress_user);
+    nuc::Mesh result;
+    nuc::RemeshReport rr;
+    const nuc::Status st = nuc::remesh(m->mesh, rp, result, &rr);
+    if (!st.ok()) return record(&m->last_error, st);
+    nuc_remesh_report r;
+    std::memset(&r, 0, sizeof r);
+    r.input_faces = rr.input_faces; r.output_faces = rr.output_faces; r.output_vertices = rr.output_vertices;
+    r.feature_edges = rr.feature_edges; r.boundary_edges = rr.boundary_edges; r.polylines = rr.polylines;
+    r.corners = rr.corners; r.patches = rr.patches; r.iterations = rr.iterations;
+    r.splits = rr.splits; r.collapses = rr.collapses; r.flips = rr.flips;
+    write_result(report, r, m->last_error, "nuc_remesh_report");
+    out->mesh = std::move(result);
+    if (out != m) out->last_error.clear();
+    m->last_error.clear();
+    return NUC_OK;
+  });
+}
+
+nuc_status nuc_mesh_quality_compute(nuc_mesh* m, double L, const nuc_mesh* reference, uint64_t samples,
+                                    nuc_mesh_quality* out) {
+  if (!m) return NUC_ERROR_NULL_POINTER;
+  if (!out) return fail(m->last_error, NUC_ERROR_NULL_POINTER, "null output");
+  return guard(&m->last_error, [&] {
+    if (out->struct_size < sizeof(uint32_t) || out->struct_size > 65536) {
+      m->last_error = "nuc_mesh_quality.struct_size must be set to sizeof(nuc_mesh_quality)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    if (std::isnan(L)) { m->last_error = "target edge length is NaN"; return NUC_ERROR_INVALID_ARGUMENT; }
+    const nuc::Status st = nuc::validate(m->mesh).status();
+    if (!st.ok()) return record(&m->last_error, st);
+    const nuc::MeshQuality q = nuc::mesh_quality(m->mesh, L, reference ? &reference->mesh : nullptr,
+                                                 samples ? size_t(samples) : size_t(100000));
+    nuc_mesh_quality r;
+    std::memset(&r, 0, sizeof r);
+    r.vertices = q.vertices; r.faces = q.faces; r.edges = q.edges; r.interior_vertices = q.interior_vertices;
+    r.target_edge_length = q.target_edge_length;
+    r.edge_mean = q.edge_mean; r.edge_std = q.edge_std; r.edge_cv = q.edge_cv;
+    r.edge_min = q.edge_min; r.edge_max = q.edge_max; r.in_band = q.in_band;
+    r.min_angle_deg = q.min_angle_deg; r.max_angle_deg = q.max_angle_deg; r.below_30 = q.below_30;
+    r.valence6 = q.valence6;
+    r.hausdorff_ref_to_mesh = q.hausdorff_ref_to_mesh; r.hausdorff_mesh_to_ref = q.hausdorff_mesh_to_ref;
+    r.bbox_diagonal = q.bbox_diagonal;
+    write_result(out, r, m->last_error, "nuc_mesh_quality");
+    m->last_error.clear();
+    return NUC_OK;
   });
 }
 

@@ -72,6 +72,8 @@
 #define NUC_MEMORY_BOUND_SUBDIVIDE(V, F, C) (48u * (size_t)(V) + 32u * (size_t)(F) + 96u * (size_t)(C) + 65536u)
 #define NUC_MEMORY_BOUND_SKELETON(V, F, C) (48u * (size_t)(V) + 32u * (size_t)(F) + 160u * (size_t)(C) + 65536u)
 #define NUC_MEMORY_BOUND_LOAD(FILE_BYTES) (16u * (size_t)(FILE_BYTES) + 2097152u)
+/* nuc_evaluate: in the dense poses and samples it reports (poses ~ path length / spacing). */
+#define NUC_MEMORY_BOUND_EVALUATE(POSES, SAMPLES) (320u * (size_t)(POSES) + 320u * (size_t)(SAMPLES) + 65536u)
 
 #ifdef __cplusplus
 extern "C" {
@@ -241,6 +243,8 @@ NUC_API nuc_status nuc_skeleton(nuc_mesh* mesh, const nuc_skeleton_params* param
 
 
 
+
+
 /* @@stages begin */
 /* ---- Progress and cancel ------------------------------------------------------- */
 /** Called by long operations with the stage name ("remesh", ...) and a fraction in [0, 1],
@@ -253,6 +257,49 @@ typedef int (*nuc_progress_fn)(void* user, const char* stage, double fraction);
 /** Reads a mesh file held in memory (format from the content: PLY, binary/ASCII STL, OFF,
  *  OBJ), then validates. `name` (may be NULL) is used in messages. */
 NUC_API nuc_status nuc_mesh_load_memory(nuc_mesh* mesh, const void* data, size_t size, const char* name);
+
+#define NUC_HAS_REMESH 1 /* temporary: while stages land */
+/* ---- Isotropic remeshing (paper Step 1) --------------------------------------- */
+typedef struct nuc_remesh_params {
+  uint32_t struct_size;
+  double target_edge_length; /* L, mesh units, > 0: no default (0 is an error) */
+  int32_t iterations;        /* 10 */
+  double feature_angle_deg;  /* 60; dihedral angle above which an edge is kept; 0 = none */
+  double corner_angle_deg;   /* 60 */
+  int32_t project;           /* 1: project relaxed vertices back onto the input */
+  uint64_t max_faces;        /* budget: NUC_ERROR_BUDGET_EXCEEDED above it (20 000 000) */
+  nuc_progress_fn progress;  /* may be NULL; once per iteration, stage "remesh" */
+  void* progress_user;
+} nuc_remesh_params;
+typedef struct nuc_remesh_report {
+  uint32_t struct_size; /* set by the caller (sizeof) */
+  int32_t input_faces, output_faces, output_vertices, feature_edges, boundary_edges, polylines, corners, patches;
+  int32_t iterations;
+  uint64_t splits, collapses, flips;
+} nuc_remesh_report;
+NUC_API void nuc_remesh_params_default(nuc_remesh_params* params);
+/** Remeshes `mesh` into triangles with edges of about target_edge_length (features and
+ *  boundaries kept). `out` may be `mesh`. `report` may be NULL. Errors on `mesh`.
+ *  Memory: NUC_MEMORY_BOUND_REMESH(input triangles, output triangles); the output is about
+ *  area / (0.433 L^2) triangles, and max_faces caps it. */
+#define NUC_MEMORY_BOUND_REMESH(F_IN, F_OUT) (512u * (size_t)(F_IN) + 768u * (size_t)(F_OUT) + 131072u)
+NUC_API nuc_status nuc_remesh(nuc_mesh* mesh, const nuc_remesh_params* params, nuc_mesh* out,
+                              nuc_remesh_report* report);
+
+typedef struct nuc_mesh_quality {
+  uint32_t struct_size; /* set by the caller (sizeof) */
+  int32_t vertices, faces, edges, interior_vertices;
+  double target_edge_length;
+  double edge_mean, edge_std, edge_cv, edge_min, edge_max; /* relative to L */
+  double in_band;                                          /* fraction of edges in [0.8, 4/3] L */
+  double min_angle_deg, max_angle_deg, below_30, valence6;
+  double hausdorff_ref_to_mesh, hausdorff_mesh_to_ref; /* / reference bbox diagonal; NaN without one */
+  double bbox_diagonal;
+} nuc_mesh_quality;
+/** Quality figures of `mesh` against L (<= 0: its mean edge length) and, if `reference` is
+ *  not NULL, sampled Hausdorff distances to it (`samples` points each way, 0 = 100 000). */
+NUC_API nuc_status nuc_mesh_quality_compute(nuc_mesh* mesh, double target_edge_length, const nuc_mesh* reference,
+                                            uint64_t samples, nuc_mesh_quality* out);
 
 /* ---- Surfaces ----------------------------------------------------------------------- */
 /** A surface: analytic (saddle, paraboloid), a mesh, or a fitted B-spline. Created empty;

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <map>
 
 using namespace nuc;
@@ -85,6 +86,60 @@ Row skeleton_row(const Surface& s, double L) {
   return row;
 }
 
+// ---- issue 6 block (optimiser helper) ------------------------------------------------
+#ifdef NUC_BENCH_HAVE_OPTIMISER
+struct PlanRow {
+  std::string surface, strategy, error;
+  PlanResult plan;
+  EvalResult r;  // eval_params() (N = 10,000, seed 1)
+  bool ok = false;
+  double wall = 0, cpu = 0;
+};
+
+// The issue's targets: saddles Cost <= 0.030, C >= 96.5 %, Max <= 2; bunny-front Cost <= 0.14,
+// C >= 86 %.
+std::string target_check(const std::string& surface, const EvalResult& r) {
+  const bool bunny = surface == "bunny-front";
+  const bool cost = r.cost <= (bunny ? 0.14 : 0.030), cov = r.C >= (bunny ? 0.86 : 0.965), mx = bunny || r.max_count <= 2;
+  std::string s = cost ? "Cost ok" : "Cost MISS";
+  s += cov ? ", C ok" : ", C MISS";
+  if (!bunny) s += mx ? ", Max ok" : ", Max MISS";
+  return s;
+}
+
+void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::string, Paper>& paper) {
+  std::printf("\n## nuc's method: `nuc plan SURFACE -r 0.02 -d 0.01` defaults (issue 6)\n\n");
+  std::printf("| surface | strategy | U %% | C %% | O %% | Max | Cost | L m | T rad | paper C / Cost / T | targets | "
+              "fresh N = 100k: C %% / Max / Cost | edge L | wall s (CPU s) |\n");
+  std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|---|---:|---:|\n");
+  for (const PlanRow& pr : rows) {
+    auto it = paper.find(pr.surface + "/skeleton");
+    const Paper p = it == paper.end() ? Paper{kNa, kNa, kNa, kNa, kNa} : it->second;
+    if (!pr.ok) {
+      std::printf("| %s | %s | – | – | – | – | – | – | – | – | – | %s | – | – |\n", pr.surface.c_str(), pr.strategy.c_str(),
+                  pr.error.c_str());
+      continue;
+    }
+    const EvalResult& r = pr.r;
+    const EvalResult& f = pr.plan.eval;
+    std::printf("| %s | %s | %.2f | %.2f | %.2f | %d | **%.3f** | %.2f | %.0f | %s / %s / %s | %s | %.2f / %d / %.4f | %.2f r | %.0f (%.0f) |\n",
+                pr.surface.c_str(), pr.strategy.c_str(), 100 * r.U, 100 * r.C, 100 * r.O, r.max_count, r.cost, r.length,
+                r.turning, fmt(p.C, "%.2f").c_str(), fmt(p.cost, "%.3f").c_str(), fmt(p.T, "%.0f").c_str(),
+                target_check(pr.surface, r).c_str(), 100 * f.C, f.max_count, f.cost, pr.plan.edge_length / 0.02, pr.wall,
+                pr.cpu);
+  }
+  // turn-reducing strategy against `paper`: T at most 0.6x at equal or lower Cost
+  std::printf("\n| surface | T aligned / T paper | Cost aligned / Cost paper | target (T <= 0.6x at <= Cost) |\n|---|---:|---:|---|\n");
+  for (size_t i = 0; i + 1 < rows.size(); ++i) {
+    const PlanRow& a = rows[i];
+    const PlanRow& b = rows[i + 1];
+    if (a.surface != b.surface || a.strategy != "aligned" || b.strategy != "paper" || !a.ok || !b.ok) continue;
+    const double tr = a.r.turning / b.r.turning, cr = a.r.cost / b.r.cost;
+    std::printf("| %s | %.2f | %.2f | %s |\n", a.surface.c_str(), tr, cr, tr <= 0.6 && cr <= 1 ? "ok" : "MISS");
+  }
+}
+#endif  // issue 6 block
+
 void print_row(const Row& row, const std::map<std::string, Paper>& paper) {
   auto it = paper.find(row.surface + "/" + row.method);
   const Paper p = it == paper.end() ? Paper{kNa, kNa, kNa, kNa, kNa} : it->second;
@@ -109,6 +164,9 @@ int main() {
   const std::vector<std::string> names{"saddle-flat", "saddle-middle", "saddle-steep", "bunny-front"};
   std::vector<Row> rows;
   std::vector<std::string> sweeps;
+#ifdef NUC_BENCH_HAVE_OPTIMISER
+  std::vector<PlanRow> plan_rows;  // issue 6 block
+#endif
   for (const std::string& name : names) {
     Status st;
     std::unique_ptr<Surface> s = make_builtin_surface(name, &st);
@@ -156,8 +214,28 @@ int main() {
     if (!best.ok) { best.surface = name; best.method = "skeleton"; best.error = "no resolution worked"; }
     rows.push_back(best);
 #ifdef NUC_BENCH_HAVE_OPTIMISER
-    // >>> the optimised skeleton (issue 6) goes here: optimise `best`'s path, evaluate with
-    // >>> eval_params(), push a row with method "nuc (optimised)".
+    // ---- issue 6 block (optimiser helper): nuc's method = plan_path() with its defaults
+    // (automatic edge length, default iteration budget, seed 1), for the turn-reducing
+    // strategy `aligned` (the default) and for strategy `paper`; each result judged here
+    // by eval_params() (N = 10,000, seed 1) like every other row, plus the plan's own fresh
+    // evaluation (N = 100,000, its derived seed).
+    for (SkeletonStrategy strat : {SkeletonStrategy::aligned, SkeletonStrategy::paper}) {
+      PlanRow pr;
+      pr.surface = name;
+      pr.strategy = strategy_name(strat);
+      PlanParams pp;
+      pp.strategy = strat;
+      const auto tp = std::chrono::steady_clock::now();
+      const std::clock_t cp = std::clock();
+      const Status ps = plan_path(*s, pp, pr.plan);
+      pr.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count();
+      pr.cpu = double(std::clock() - cp) / CLOCKS_PER_SEC;
+      if (!ps) pr.error = ps.message;
+      else if (Status es = evaluate_coverage(*s, pr.plan.path, eval_params(), pr.r); !es) pr.error = es.message;
+      else pr.ok = true;
+      plan_rows.push_back(std::move(pr));
+      std::fprintf(stderr, "  %s, nuc plan (%s): %.1f s\n", name.c_str(), strategy_name(strat), plan_rows.back().wall);
+    }
 #endif
   }
 
@@ -168,6 +246,9 @@ int main() {
   std::printf("\nPaper figures as quoted in the issue (– = not quoted); the paper's skeleton rows are its\n"
               "full method (skeleton + optimisation), ours is the plain skeleton (strategy paper).\n"
               "Sampling error of a rate p with N = 10,000: sqrt(p (1 - p) / N), about 0.4 points at p = 0.8.\n");
+#ifdef NUC_BENCH_HAVE_OPTIMISER
+  print_plan_rows(plan_rows, paper);  // issue 6 block
+#endif
   std::printf("\n## Skeleton resolution sweep (edge L in units of r)\n\n");
   std::printf("| surface | L | U %% | C %% | O %% | Max | Cost | L m | T rad | mesh |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   for (const std::string& l : sweeps) std::printf("%s\n", l.c_str());

@@ -24,9 +24,15 @@ std::vector<Vec3> vertex_normals(const Mesh& mesh);
 enum class SkeletonStrategy : int {
   paper = 0,          ///< depth-first, first uncovered neighbour in edge order (the paper's rule)
   breadth_first = 1,  ///< breadth-first from the start facet: shorter branches, more turns
+  /// Depth-first along a direction field (SkeletonParams::direction projected on each
+  /// facet): keep going straight while possible, step sideways (towards the field's
+  /// normal side, then back) only at the end of a run, reversing the heading. The tree
+  /// becomes a snake of long parallel runs, so the walk around it is a boustrophedon of
+  /// run pairs: far fewer turns than `paper`.
+  aligned = 2,
 };
 const char* strategy_name(SkeletonStrategy s) noexcept;
-/// Parses "paper", "bfs" / "breadth-first"; false if unknown.
+/// Parses "paper", "bfs" / "breadth-first", "aligned" / "straight"; false if unknown.
 bool parse_strategy(const std::string& name, SkeletonStrategy& out);
 
 struct SkeletonParams {
@@ -37,6 +43,11 @@ struct SkeletonParams {
   /// Optional surface to project waypoints onto (position and normal); nullptr = use
   /// the mesh itself (vertex normals interpolated at the sub-facet centre).
   const Surface* surface = nullptr;
+  /// Strategy `aligned`: the run direction (any length; projected on each facet's
+  /// plane). Zero = automatic: the mesh's principal axis of largest extent (area-weighted
+  /// PCA of face centroids); when the two largest extents agree within 5 %, the
+  /// direction in their plane closest to the x axis (so symmetric parts get a stable one).
+  Vec3 direction = Vec3::Zero();
 };
 
 /// Per-component summary of a skeleton.
@@ -104,6 +115,7 @@ const char* strategy_name(SkeletonStrategy s) noexcept {
   switch (s) {
     case SkeletonStrategy::paper: return "paper";
     case SkeletonStrategy::breadth_first: return "bfs";
+    case SkeletonStrategy::aligned: return "aligned";
   }
   return "unknown";
 }
@@ -111,17 +123,119 @@ const char* strategy_name(SkeletonStrategy s) noexcept {
 bool parse_strategy(const std::string& s, SkeletonStrategy& out) {
   if (s == "paper" || s == "dfs") { out = SkeletonStrategy::paper; return true; }
   if (s == "bfs" || s == "breadth-first") { out = SkeletonStrategy::breadth_first; return true; }
+  if (s == "aligned" || s == "straight") { out = SkeletonStrategy::aligned; return true; }
   return false;
 }
 
 namespace detail {
+
+// Strategy `aligned`: per half-edge h of face f, the unit direction from f's centroid to
+// h's midpoint (in f's plane) dotted with the run direction d_f (along) and with the
+// side direction e_f = n_f x d_f (side); plus a per-face key for choosing the root.
+struct AlignField {
+  std::vector<double> along, side, key;
+};
+
+inline void principal_axes(const Mesh& m, Vec3& d, Vec3& e) {
+  Vec3 mean = Vec3::Zero();
+  double wsum = 0;
+  std::vector<double> w(size_t(m.num_faces()));
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    w[f] = m.face_area_vector(f).norm();
+    mean += w[f] * m.face_centroid(f);
+    wsum += w[f];
+  }
+  if (!(wsum > 0)) { d = Vec3::UnitX(); e = Vec3::UnitY(); return; }
+  mean /= wsum;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Vec3 c = m.face_centroid(f) - mean;
+    C += w[f] * c * c.transpose();
+  }
+  // cyclic Jacobi rotations on the 3x3 covariance (a fixed sequence: deterministic)
+  Eigen::Matrix3d A = C / wsum, V = Eigen::Matrix3d::Identity();
+  for (int sweep = 0; sweep < 50; ++sweep) {
+    const double off = A(0, 1) * A(0, 1) + A(0, 2) * A(0, 2) + A(1, 2) * A(1, 2);
+    if (!(off > 1e-30 * (A.diagonal().squaredNorm() + 1e-300))) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        if (A(p, q) == 0) continue;
+        const double theta = 0.5 * (A(q, q) - A(p, p)) / A(p, q);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+        const double c = 1 / std::sqrt(t * t + 1), sn = t * c;
+        Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+        J(p, p) = c; J(q, q) = c; J(p, q) = sn; J(q, p) = -sn;
+        A = J.transpose() * A * J;
+        V = V * J;
+      }
+  }
+  int idx[3] = {0, 1, 2};
+  std::sort(idx, idx + 3, [&](int a, int b) { return A(a, a) > A(b, b) || (A(a, a) == A(b, b) && a < b); });
+  const Vec3 ev(A(idx[2], idx[2]), A(idx[1], idx[1]), A(idx[0], idx[0]));  // ascending
+  Vec3 a1 = V.col(idx[0]), a2 = V.col(idx[1]);
+  if (ev[1] >= 0.95 * ev[2]) {
+    // two similar extents: the direction of their plane closest to x (then y, z)
+    const Vec3 nrm = a1.cross(a2).normalized();
+    for (const Vec3& ax : {Vec3(Vec3::UnitX()), Vec3(Vec3::UnitY()), Vec3(Vec3::UnitZ())}) {
+      const Vec3 p = ax - ax.dot(nrm) * nrm;
+      if (p.norm() > 0.3) { a1 = p.normalized(); break; }
+    }
+    a2 = nrm.cross(a1);
+  }
+  // a stable sign: the largest component positive
+  int k;
+  a1.cwiseAbs().maxCoeff(&k);
+  if (a1[k] < 0) a1 = -a1;
+  a2.cwiseAbs().maxCoeff(&k);
+  if (a2[k] < 0) a2 = -a2;
+  d = a1;
+  e = a2;
+}
+
+inline void align_field(const Mesh& m, const Vec3& dir, AlignField& af) {
+  Vec3 d, e;
+  if (dir.squaredNorm() > 0 && finite3(dir)) {
+    d = dir.normalized();
+    Vec3 a, b;
+    principal_axes(m, a, b);
+    e = b - b.dot(d) * d;
+    if (e.norm() < 1e-6) e = a - a.dot(d) * d;
+    if (e.norm() < 1e-6) { int k; d.cwiseAbs().minCoeff(&k); e = Vec3::Zero(); e[k] = 1; e -= e.dot(d) * d; }
+    e.normalize();
+  } else {
+    principal_axes(m, d, e);
+  }
+  af.along.assign(size_t(m.num_halfedges()), 0);
+  af.side.assign(size_t(m.num_halfedges()), 0);
+  af.key.assign(size_t(m.num_faces()), 0);
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Vec3 c = m.face_centroid(f);
+    Vec3 n = m.face_area_vector(f);
+    n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3(Vec3::Zero());
+    Vec3 df = d - d.dot(n) * n;
+    if (df.norm() < 1e-9) df = e - e.dot(n) * n;  // facet orthogonal to d
+    df.normalize();
+    const Vec3 ef = n.cross(df).dot(e) >= 0 ? Vec3(n.cross(df)) : Vec3(-n.cross(df));
+    af.key[f] = c.dot(e) + 0.1 * c.dot(d);
+    const Index sz = m.face_size(f);
+    for (Index i = 0; i < sz; ++i) {
+      const Vec3 mid = 0.5 * (m.positions[m.face_vertex(f, i)] + m.positions[m.face_vertex(f, (i + 1) % sz)]);
+      Vec3 u = mid - c;
+      u -= u.dot(n) * n;
+      const double len = u.norm();
+      if (len > 0) u /= len;
+      af.along[m.face_offsets[f] + i] = u.dot(df);
+      af.side[m.face_offsets[f] + i] = u.dot(ef);
+    }
+  }
+}
 
 // Grows a spanning tree of the facets of one component from `root`, never using the
 // dual edge through half-edge `banned` (the root's open edge). parent_he[f] = the
 // half-edge of f that leads to its parent (kNone for the root). Returns the number of
 // facets reached. Linear: each half-edge is looked at a bounded number of times.
 inline Index grow_tree(const Mesh& m, const Adjacency& adj, Index root, Index banned, SkeletonStrategy strategy,
-                       std::vector<Index>& parent_he, std::vector<Index>& touched) {
+                       std::vector<Index>& parent_he, std::vector<Index>& touched, const AlignField* field = nullptr) {
   Index reached = 1;
   parent_he[root] = kNone;
   touched.push_back(root);
@@ -148,6 +262,52 @@ inline Index grow_tree(const Mesh& m, const Adjacency& adj, Index root, Index ba
         ++reached;
         queue.push_back(g);
       }
+    }
+    return reached;
+  }
+  if (strategy == SkeletonStrategy::aligned && field) {
+    // Depth first; each facet carries a heading (+1 / -1 along d). Its edges are tried
+    // straight ahead first (most aligned with the heading), then sideways (towards +e
+    // first), then backwards. A child across a sideways edge reverses the heading, so
+    // that runs come back alongside the previous one (a snake).
+    const double kStraight = 0.5;  // |cos| above which an edge continues the run (60 deg)
+    struct AFrame { Index begin, end, heading; };
+    std::vector<AFrame> stack;
+    std::vector<Index> cand;
+    std::vector<std::pair<double, Index>> order;
+    auto push = [&](Index f, Index heading, Index skip) {
+      order.clear();
+      const Index o = m.face_offsets[f], sz = m.face_size(f);
+      for (Index i = 0; i < sz; ++i) {
+        const Index h = o + i;
+        if (h == skip || !usable(h)) continue;
+        const double a = heading * field->along[h];
+        // lower key first: straight (by alignment), sideways (+e first), backwards
+        const double k = a > kStraight ? -2 - a : (a < -kStraight ? 2 - a : -field->side[h]);
+        order.push_back({k, h});
+      }
+      std::stable_sort(order.begin(), order.end(), [](const std::pair<double, Index>& x, const std::pair<double, Index>& y) {
+        return x.first < y.first;
+      });
+      const Index b = Index(cand.size());
+      // the stack pops from the back: store in reverse
+      for (size_t i = order.size(); i-- > 0;) cand.push_back(order[i].second);
+      stack.push_back({b, Index(cand.size()), heading});
+    };
+    push(root, 1, kNone);
+    while (!stack.empty()) {
+      AFrame& fr = stack.back();
+      if (fr.end == fr.begin) { cand.resize(size_t(fr.begin)); stack.pop_back(); continue; }
+      const Index h = cand[size_t(--fr.end)];
+      const Index heading = fr.heading;
+      const Index o = adj.opposite[h], g = adj.face_of[o];
+      if (parent_he[g] != kNone - 1) continue;
+      parent_he[g] = o;
+      touched.push_back(g);
+      ++reached;
+      const double a = field->along[h];
+      const Index child_heading = a > kStraight ? 1 : (a < -kStraight ? -1 : -heading);
+      push(g, child_heading, o);
     }
     return reached;
   }
@@ -183,15 +343,21 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
     return error(Code::invalid_argument, "skeleton: start_facet " + std::to_string(params.start_facet) +
                                              " out of range [0, " + std::to_string(nf) + ")");
   const Topology topo = compute_topology(m, adj);
+  detail::AlignField field;
+  if (params.strategy == SkeletonStrategy::aligned) detail::align_field(m, params.direction, field);
   const std::vector<Vec3> vn = params.surface ? std::vector<Vec3>() : vertex_normals(m);
   // component order: the pinned start's component first, then by lowest facet index
   std::vector<Index> comp_root(size_t(topo.components), kNone), comp_size(size_t(topo.components), 0);
   std::vector<Index> comp_boundary_he(size_t(topo.components), kNone);
+  const bool keyed = params.strategy == SkeletonStrategy::aligned;
   for (Index f = 0; f < nf; ++f) {
     const Index c = topo.face_component[f];
     ++comp_size[c];
-    if (comp_root[c] == kNone) comp_root[c] = f;
-    if (comp_boundary_he[c] == kNone)
+    // strategy aligned: the root is the facet of lowest key (a corner of the runs)
+    if (comp_root[c] == kNone || (keyed && field.key[f] < field.key[comp_root[c]])) comp_root[c] = f;
+    const bool better = comp_boundary_he[c] == kNone ||
+                        (keyed && field.key[f] < field.key[adj.face_of[comp_boundary_he[c]]]);
+    if (better)
       for (Index h = m.face_offsets[f]; h < m.face_offsets[f + 1]; ++h)
         if (adj.opposite[h] == kNone) { comp_boundary_he[c] = h; break; }
   }
@@ -226,7 +392,7 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
     for (auto [f, h] : candidates) {
       for (Index g : touched) parent_he[g] = kNone - 1;
       touched.clear();
-      if (detail::grow_tree(m, adj, f, h, params.strategy, parent_he, touched) == comp_size[c]) {
+      if (detail::grow_tree(m, adj, f, h, params.strategy, parent_he, touched, keyed ? &field : nullptr) == comp_size[c]) {
         root = f; open = h;
         break;
       }

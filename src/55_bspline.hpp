@@ -309,7 +309,7 @@ inline void basis(const double* k, int p, int s, double t, int order, double out
   if (order >= 1) lift(p, B[p - 1], out[1]);
   if (order >= 2) {
     if (p >= 2) {
-      double tmp[kMaxP + 1];
+      double tmp[kMaxP + 1] = {};
       lift(p - 1, B[p - 2], tmp);
       lift(p, tmp, out[2]);
     } else {
@@ -1753,18 +1753,22 @@ inline Status fit_core(FitData& D, const FitParams& P, double diag, BSplineSurfa
     Status st = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
     if (!st) return st;
     double mx = foot_pass(3);
-    bool stop = false;
-    if (fixed) { reason = "fixed control grid"; stop = true; }
-    else if (mx <= tol) { reason = "tolerance met"; stop = true; }
-    else if (level >= P.max_refinements) { reason = "max_refinements reached"; stop = true; }
-    if (stop) {
-      // parameter correction on the final grid: refit with the foot-point parameters
+    // parameter correction on a candidate final grid: refit with the foot-point
+    // parameters; refinement goes on if the result still misses the tolerance
+    auto correct = [&]() -> Status {
       for (int c = 0; c < P.parameter_corrections; ++c) {
-        st = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
-        if (!st) return st;
+        Status s2 = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
+        if (!s2) return s2;
         mx = foot_pass(c + 1 < P.parameter_corrections ? 3 : 5);
       }
-      break;
+      return Status::Ok();
+    };
+    if (fixed || mx <= tol || level >= P.max_refinements) {
+      st = correct();
+      if (!st) return st;
+      if (fixed) { reason = "fixed control grid"; break; }
+      if (mx <= tol) { reason = "tolerance met"; break; }
+      if (level >= P.max_refinements) { reason = "max_refinements reached"; break; }
     }
     // split every knot span (per direction) that holds a point farther than tol
     std::vector<char> bad_u(bu.size() - 1, 0), bad_v(bv.size() - 1, 0);
@@ -1784,11 +1788,8 @@ inline Status fit_core(FitData& D, const FitParams& P, double diag, BSplineSurfa
                         : nctrl > N ? "as many control points as data points" : nullptr;
     if (limit) {
       reason = limit;
-      for (int c = 0; c < P.parameter_corrections; ++c) {
-        st = solve_controls(D.x, D.uv, p, ku, kv, lambda, ctrl);
-        if (!st) return st;
-        foot_pass(c + 1 < P.parameter_corrections ? 3 : 5);
-      }
+      st = correct();
+      if (!st) return st;
       break;
     }
     bu.swap(nbu); bv.swap(nbv);
@@ -1817,7 +1818,8 @@ inline Status fit_core(FitData& D, const FitParams& P, double diag, BSplineSurfa
     rep->rms_distance = std::sqrt(sum2 / double(N));
     rep->max_distance = mxd;
     rep->met_tolerance = mxd <= tol;
-    rep->stop_reason = reason;
+    // the data parameters met it, but a boundary point's foot lies outside the trim
+    rep->stop_reason = reason == "tolerance met" && mxd > tol ? "tolerance met inside, missed at the trimming loops" : reason;
   }
   out = std::move(s);
   return Status::Ok();

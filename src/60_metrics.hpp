@@ -421,7 +421,10 @@ Status resample_path(const Surface& surface, const Path& path, const Tool& tool,
         const Waypoint& b = path.waypoints[j + 1];
         const double len = (b.position - a.position).norm();
         const double edge_end = edge_start + len;
-        while (len > 0 && double(k) * h < edge_end) {
+        // stations closer than 1e-9 h to an edge end belong to the next edge (or, at the
+        // segment's end, to the end point pushed below): without the margin, rounding
+        // can add a pose 1e-16 from the end point, whose tangent is noise and inflates T
+        while (len > 0 && double(k) * h < edge_end - 1e-9 * h) {
           push(a, &b, std::min(1.0, std::max(0.0, (double(k) * h - edge_start) / len)), j);
           ++k;
         }

@@ -146,6 +146,63 @@ int main(void) {
     }
   }
 
+  /* evaluation: bounded by the dense poses and the samples (both reported in the result) */
+  {
+    nuc_surface* surface = NULL;
+    nuc_mesh* tess = NULL;
+    nuc_path* sk = NULL;
+    nuc_eval_params ep;
+    nuc_eval_result er;
+    size_t k;
+    CHECK(nuc_surface_create(&surface) == NUC_OK);
+    CHECK(nuc_mesh_create(&tess) == NUC_OK);
+    CHECK(nuc_path_create(&sk) == NUC_OK);
+    CHECK(nuc_surface_set_builtin(surface, "saddle-middle") == NUC_OK);
+    CHECK(nuc_surface_tessellate(surface, 0.03, tess) == NUC_OK);
+    CHECK(nuc_skeleton(tess, NULL, sk) == NUC_OK);
+    for (k = 0; k < 2; ++k) {
+      nuc_eval_params_default(&ep);
+      ep.samples = k ? 40000 : 4000;
+      er.struct_size = sizeof er;
+      begin();
+      CHECK(nuc_evaluate(surface, sk, &ep, &er, NULL, NULL, 0) == NUC_OK);
+      used = end();
+      bound = NUC_MEMORY_BOUND_EVALUATE(er.poses, er.samples);
+      printf("evaluate   %6lu poses %6lu samples: peak %8zu bytes, bound %8zu\n", (unsigned long)er.poses,
+             (unsigned long)er.samples, used, bound);
+      CHECK(used <= bound);
+    }
+    nuc_path_destroy(sk);
+    nuc_mesh_destroy(tess);
+    nuc_surface_destroy(surface);
+  }
+
+#ifdef NUC_HAS_REMESH
+  { /* remeshing the saddle at three edge lengths */
+    nuc_mesh* in = NULL;
+    nuc_mesh* out = NULL;
+    nuc_remesh_params rp;
+    nuc_remesh_report rep;
+    double L;
+    CHECK(nuc_mesh_create(&in) == NUC_OK && nuc_mesh_create(&out) == NUC_OK);
+    CHECK(nuc_mesh_load(in, NUC_SOURCE_DIR "/../shared/data/remeshed_saddle.stl") == NUC_OK);
+    for (L = 0.04; L > 0.009; L /= 2) {
+      nuc_remesh_params_default(&rp);
+      rp.target_edge_length = L;
+      rep.struct_size = sizeof rep;
+      begin();
+      CHECK(nuc_remesh(in, &rp, out, &rep) == NUC_OK);
+      used = end();
+      bound = NUC_MEMORY_BOUND_REMESH(rep.input_faces, rep.output_faces);
+      printf("remesh     %6d -> %6d faces:   peak %8zu bytes, bound %8zu\n", rep.input_faces, rep.output_faces, used,
+             bound);
+      CHECK(used <= bound);
+    }
+    nuc_mesh_destroy(out);
+    nuc_mesh_destroy(in);
+  }
+#endif
+
   /* a failed call keeps nothing: the live count is what it was */
   {
     size_t before = live;

@@ -248,3 +248,40 @@ TEST_CASE("path csv: exact round trip with segments; 3 columns; malformed lines 
   CHECK(path_from_csv("0,0,nan\n", p3).code == Code::parse_error);
   CHECK(read_path_csv("/nonexistent/p.csv", p3).code == Code::io_error);
 }
+
+TEST_CASE("skeleton: strategy aligned is valid on many topologies and follows its direction") {
+  const std::vector<Mesh> meshes = {nuctest::flat_grid(7, 5, true), nuctest::flat_grid(6, 6, false),
+                                    nuctest::sphere(10, 6), nuctest::torus(12, 6)};
+  for (const Mesh& m : meshes) {
+    SkeletonParams sp;
+    sp.strategy = SkeletonStrategy::aligned;
+    Path p;
+    REQUIRE(coverage_skeleton(m, sp, p).ok());
+    CHECK(check_skeleton(m, p) == "");
+    sp.direction = Vec3(1, 1, 0);
+    REQUIRE(coverage_skeleton(m, sp, p).ok());
+    CHECK(check_skeleton(m, p) == "");
+  }
+  SkeletonStrategy st;
+  CHECK(parse_strategy("aligned", st));
+  CHECK(st == SkeletonStrategy::aligned);
+  CHECK(std::string(strategy_name(SkeletonStrategy::aligned)) == "aligned");
+  // the tree follows the direction: on a quad grid, most tree edges (steps of the walk
+  // from one facet into another) run along it, for either direction
+  const Mesh g = nuctest::flat_grid(12, 12, false);
+  for (int axis = 0; axis < 2; ++axis) {
+    SkeletonParams sp;
+    sp.strategy = SkeletonStrategy::aligned;
+    sp.direction = axis == 0 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+    Path p;
+    REQUIRE(coverage_skeleton(g, sp, p).ok());
+    int along = 0, across = 0;
+    for (Index i = 1; i < p.size(); ++i) {
+      const Index f0 = p.waypoints[i - 1].facet, f1 = p.waypoints[i].facet;
+      if (f0 == f1) continue;
+      const Vec3 d = g.face_centroid(f1) - g.face_centroid(f0);
+      (std::abs(d[axis]) > std::abs(d[1 - axis]) ? along : across)++;
+    }
+    CHECK(along > 5 * across);
+  }
+}

@@ -8,8 +8,8 @@ choice.  Standard library only (python3 >= 3.6).
 Usage
   check_metrics.py MESH PATH.csv -r R -d D [options]
 
-  MESH      triangle mesh: OBJ (e.g. from `nuc surface NAME -o X.obj`), ASCII PLY or
-            OFF; polygons are fan-triangulated.
+  MESH      triangle mesh: OBJ (e.g. from `nuc surface NAME -o X.obj`), PLY (ASCII or
+            binary, as nuc writes it) or OFF; polygons are fan-triangulated.
   PATH.csv  header line, then x,y,z[,nx,ny,nz] per waypoint; a line '# segment'
             starts a new segment; other '#' lines and blank lines are ignored.
             3-column rows (or all-zero normals) mean "use the surface normal".
@@ -27,7 +27,18 @@ Samples (one of)
   --normals path|surface   as nuc eval's option (default path).
   --json          print this implementation's figures as one JSON object.
   --verbose       list the mismatching samples (mode 1) with their runs.
+  --max-mismatch K   per-sample mismatches tolerated in mode 1 (default 0).
+  --zmax Z        mode 2 threshold on |difference| / standard error (default 4).
+  --rtol E        relative tolerance for L, T and spacing (default 1e-6).
 Exit status: 0 all agree, 1 a mismatch, 2 bad input.
+
+Typical use (the per-sample test needs nuc to evaluate the same mesh file):
+  nuc surface saddle-middle -o s.obj
+  nuc baseline boustrophedon saddle-middle -r 0.02 -o b.csv
+  nuc eval s.obj b.csv -r 0.02 -d 0.01 --json --counts c.csv > n.json
+  check_metrics.py s.obj b.csv -r 0.02 -d 0.01 --counts c.csv --nuc-json n.json
+  check_metrics.py s.obj b.csv -r 0.02 -d 0.01 --samples 20000 --nuc-json n.json
+tests/check_metrics.sh runs such a comparison for ctest.
 
 Definitions implemented (from the issue; choices the issue leaves open are marked [C])
   Contact: pose (p, n) covers q iff |(q-p).n| <= d and |(q-p) - ((q-p).n) n| <= r.
@@ -57,7 +68,8 @@ Alternative readings (to reproduce another implementation's choices):
   --runs-across-segments   dense indices are global; runs are not broken between
                            the last pose of one segment and the first of the next.
   --turn-across-segments   T also counts the angle between consecutive segments.
-  --spacing strict         every multiple of h strictly below the segment length,
+  --spacing strict         every multiple of h strictly below the segment length
+                           (plain running sums, as a C++ loop accumulates them),
                            then the end point (may give a near-duplicate end pose).
   --tangent-fallback fixed a degenerate tangent becomes the coordinate axis least
                            aligned with n, made orthogonal to n.
@@ -71,6 +83,12 @@ Alternative readings (to reproduce another implementation's choices):
                            all-or-nothing for the whole path.
   --global-arclength       resample the concatenated segments at multiples of h of
                            the total arc length (poses continue across jumps).
+
+What nuc 0.1.0 chose (read after this file was written and compared): the defaults
+above, except --spacing strict, --tangent-fallback fixed and --path-normals edge.
+These differ from the defaults only in corner cases (a segment length within
+rounding of a multiple of h, a vanishing chord, a path with some normals missing,
+which nuc's CSV reader does not accept anyway).
 """
 
 import argparse
@@ -78,6 +96,7 @@ import bisect
 import json
 import math
 import random
+import struct
 import sys
 
 # ----------------------------------------------------------------------------------------
@@ -125,7 +144,7 @@ class InputError(Exception):
 
 def read_obj(lines):
     verts, faces = [], []
-    for lineno, line in enumerate(lines, 1):
+    for line in lines:
         tok = line.split()
         if not tok:
             continue
@@ -164,62 +183,89 @@ def read_off(lines):
     return verts, faces
 
 
-def read_ply(lines):
-    if not lines or lines[0].strip() != 'ply':
-        raise InputError('PLY: missing "ply" magic')
-    elements = []   # (name, count, [(prop_name, is_list)])
-    i = 1
-    while True:
-        tok = lines[i].split()
-        i += 1
+PLY_TYPES = {'char': 'b', 'int8': 'b', 'uchar': 'B', 'uint8': 'B', 'short': 'h', 'int16': 'h',
+             'ushort': 'H', 'uint16': 'H', 'int': 'i', 'int32': 'i', 'uint': 'I', 'uint32': 'I',
+             'float': 'f', 'float32': 'f', 'double': 'd', 'float64': 'd'}
+
+
+def read_ply(data):
+    """ASCII or binary (little / big endian) PLY: vertex x, y, z and face vertex lists."""
+    end = data.find(b'end_header')
+    if not data.startswith(b'ply') or end < 0:
+        raise InputError('PLY: missing "ply" magic or end_header')
+    body = end + len(b'end_header')
+    body = data.index(b'\n', body) + 1
+    fmt = None
+    elements = []   # (name, count, [(prop_name, list count type or None, value type)])
+    for line in data[:body].decode('ascii', 'replace').splitlines():
+        tok = line.split()
         if not tok:
             continue
-        if tok[0] == 'format' and tok[1] != 'ascii':
-            raise InputError('PLY: only ASCII PLY is supported (got %s)' % tok[1])
-        if tok[0] == 'element':
+        if tok[0] == 'format':
+            fmt = tok[1]
+        elif tok[0] == 'element':
             elements.append((tok[1], int(tok[2]), []))
         elif tok[0] == 'property':
             if tok[1] == 'list':
-                elements[-1][2].append((tok[4], True))
+                elements[-1][2].append((tok[4], PLY_TYPES[tok[2]], PLY_TYPES[tok[3]]))
             else:
-                elements[-1][2].append((tok[2], False))
-        elif tok[0] == 'end_header':
-            break
+                elements[-1][2].append((tok[2], None, PLY_TYPES[tok[1]]))
+    if fmt not in ('ascii', 'binary_little_endian', 'binary_big_endian'):
+        raise InputError('PLY: unknown format %s' % fmt)
     verts, faces = [], []
+
+    def emit(name, values):
+        if name == 'vertex':
+            verts.append((float(values['x']), float(values['y']), float(values['z'])))
+        elif name == 'face':
+            idx = values.get('vertex_indices', values.get('vertex_index'))
+            for j in range(1, len(idx) - 1):
+                faces.append((int(idx[0]), int(idx[j]), int(idx[j + 1])))
+
+    if fmt == 'ascii':
+        tokens = data[body:].decode('ascii').split()
+        pos = 0
+        for name, count, props in elements:
+            for _ in range(count):
+                values = {}
+                for pname, list_type, value_type in props:
+                    if list_type:
+                        k = int(tokens[pos])
+                        values[pname] = [float(t) for t in tokens[pos + 1:pos + 1 + k]]
+                        pos += 1 + k
+                    else:
+                        values[pname] = float(tokens[pos])
+                        pos += 1
+                emit(name, values)
+        return verts, faces
+    order = '<' if fmt == 'binary_little_endian' else '>'
+    pos = body
     for name, count, props in elements:
         for _ in range(count):
-            while not lines[i].strip():
-                i += 1
-            tok = lines[i].split()
-            i += 1
-            pos, values = 0, {}
-            for pname, is_list in props:
-                if is_list:
-                    k = int(tok[pos])
-                    values[pname] = [int(float(t)) for t in tok[pos + 1:pos + 1 + k]]
-                    pos += 1 + k
+            values = {}
+            for pname, list_type, value_type in props:
+                if list_type:
+                    (k,) = struct.unpack_from(order + list_type, data, pos)
+                    pos += struct.calcsize(list_type)
+                    values[pname] = struct.unpack_from(order + value_type * k, data, pos)
+                    pos += struct.calcsize(order + value_type * k)
                 else:
-                    values[pname] = float(tok[pos])
-                    pos += 1
-            if name == 'vertex':
-                verts.append((values['x'], values['y'], values['z']))
-            elif name == 'face':
-                idx = values.get('vertex_indices', values.get('vertex_index'))
-                for j in range(1, len(idx) - 1):
-                    faces.append((idx[0], idx[j], idx[j + 1]))
+                    (values[pname],) = struct.unpack_from(order + value_type, data, pos)
+                    pos += struct.calcsize(order + value_type)
+            emit(name, values)
     return verts, faces
 
 
 def read_mesh(filename):
-    with open(filename) as f:
-        lines = f.read().splitlines()
+    with open(filename, 'rb') as f:
+        data = f.read()
     low = filename.lower()
-    if low.endswith('.obj'):
-        verts, faces = read_obj(lines)
-    elif low.endswith('.ply'):
-        verts, faces = read_ply(lines)
+    if low.endswith('.ply'):
+        verts, faces = read_ply(data)
+    elif low.endswith('.obj'):
+        verts, faces = read_obj(data.decode('utf-8', 'replace').splitlines())
     elif low.endswith('.off'):
-        verts, faces = read_off(lines)
+        verts, faces = read_off(data.decode('utf-8', 'replace').splitlines())
     else:
         raise InputError('%s: unknown mesh format (OBJ, ASCII PLY, OFF)' % filename)
     if not faces:
@@ -271,7 +317,7 @@ class Mesh:
                 for y in range(i0[1], i1[1] + 1):
                     for z in range(i0[2], i1[2] + 1):
                         self.grid.setdefault((x, y, z), []).append(t)
-        self.grid_lo = [int(math.floor((hi[k] - lo[k]) / self.cell)) for k in range(3)]
+        self.grid_hi = [int(math.floor((hi[k] - lo[k]) / self.cell)) for k in range(3)]
 
     def closest_point(self, q):
         """(point, face, (w0, w1, w2), distance) of the exact closest mesh point."""
@@ -283,7 +329,7 @@ class Mesh:
                     for k in range(3))
         slack = max(slack, 0.0)
         # once the ring leaves the grid's extent, every triangle has been seen
-        reach = max(max(abs(c[k]), abs(c[k] - self.grid_lo[k])) for k in range(3))
+        reach = max(max(abs(c[k]), abs(c[k] - self.grid_hi[k])) for k in range(3))
         best = (math.inf, None, None, None)
         seen = set()
         k = 0

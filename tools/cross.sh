@@ -3,7 +3,10 @@
 # 32-bit ARM hard-float Linux and run them under qemu-user; compare a pipeline's results
 # bit for bit between x86-64 and aarch64; build nuc_c.cpp for a bare-metal Cortex-M7
 # (arm-none-eabi, newlib) as an object, with and without exceptions, and report its size.
-# Usage: tools/cross.sh [work-dir]     (default: build-cross)
+# Usage: tools/cross.sh [work-dir] [host-build-dir]   (defaults: build-cross, build)
+#   The x86-64 reference links the host build's libnuc.a when there is one (tools/test.sh
+#   made it; -O3 there against -O1 here: without FMA contraction or fast-math the
+#   optimisation level does not change a result), else compiles nuc_c.cpp itself.
 #   NUC_CROSS_TESTS="doctest filter"   run only matching unit tests under qemu (-tc=...)
 #   NUC_CROSS_UNIT=0                    skip the unit tests (C tests and comparison only)
 # Cross builds are -O1 (qemu runs the code, speed does not matter). Debian 12 packages are
@@ -30,12 +33,35 @@ ln -sfn /usr/include/doctest "$W/inc/doctest"
 # x86-64 reference for the bit-for-bit comparison (plain host build of the same program)
 step "x86-64 reference run of tests/c_determinism.c"
 mkdir -p "$W/x86_64"
-if [ ! -f "$W/x86_64/nuc_c.o" ] || [ nuc_c.cpp -nt "$W/x86_64/nuc_c.o" ] || [ nuc.hpp -nt "$W/x86_64/nuc_c.o" ]; then
+HOST=${2:-build}
+case "$HOST" in /*) ;; *) HOST="$ROOT/$HOST" ;; esac
+if [ -f "$HOST/libnuc.a" ] && [ "$HOST/libnuc.a" -nt nuc.hpp ] && [ "$HOST/libnuc.a" -nt nuc_c.cpp ] &&
+   ! grep -q '^NUC_SANITIZE:BOOL=ON' "$HOST/CMakeCache.txt"; then
+  REF_LIB="$HOST/libnuc.a"
+else
   g++ -std=c++17 -O1 -ffp-contract=off -I. -I/usr/include/eigen3 -isystem "$W/inc" -c nuc_c.cpp -o "$W/x86_64/nuc_c.o"
+  REF_LIB="$W/x86_64/nuc_c.o"
 fi
-gcc -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$W/x86_64/nuc_c.o" -lstdc++ -lm \
+echo "   reference library: $REF_LIB"
+gcc -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$REF_LIB" -lstdc++ -lm \
     -o "$W/x86_64/c_determinism"
 "$W/x86_64/c_determinism" "$SADDLE" >"$W/x86_64/determinism.txt"
+done_step
+
+step "x86-64 firmware configuration: -fno-exceptions -fno-rtti (NUC_NO_NANOFLANN), the C tests"
+mkdir -p "$W/noexc"
+g++ -std=c++17 -O1 -fno-exceptions -fno-rtti -ffp-contract=off -I. -I/usr/include/eigen3 -c nuc_c.cpp -o "$W/noexc/nuc_c.o"
+if nm -C "$W/noexc/nuc_c.o" | grep -q nanoflann; then echo "nanoflann is still compiled in"; exit 1; fi
+for t in c_api c_stages c_determinism; do
+  gcc -std=c99 -O1 -DNUC_SOURCE_DIR="\"$ROOT\"" -I. "tests/$t.c" "$W/noexc/nuc_c.o" -lstdc++ -lm -o "$W/noexc/$t"
+done
+(cd "$W/noexc" && ./c_api && ./c_stages)
+"$W/noexc/c_determinism" "$SADDLE" >"$W/noexc/determinism.txt"
+if cmp -s "$W/x86_64/determinism.txt" "$W/noexc/determinism.txt"; then
+  echo "   same results as the default build, bit for bit (nuc's kd-tree in place of nanoflann)"
+else
+  echo "   results differ from the default build:"; diff "$W/x86_64/determinism.txt" "$W/noexc/determinism.txt" || true
+fi
 done_step
 
 build_linux() {  # build_linux TRIPLE QEMU_CPU_NAME

@@ -69,7 +69,7 @@ int cmd_eval(const Args& args) {
     std::fprintf(f, "x,y,z,n\n");
     for (size_t i = 0; i < r.counts.size(); ++i) {
       const nuc::Vec3& p = r.sample_points[i].position;
-      std::fprintf(f, "%.9g,%.9g,%.9g,%d\n", p.x(), p.y(), p.z(), r.counts[i]);
+      std::fprintf(f, "%.17g,%.17g,%.17g,%d\n", p.x(), p.y(), p.z(), r.counts[i]);
     }
     if (std::fclose(f) != 0) return fail("eval", "cannot write '" + counts_file + "'");
   }

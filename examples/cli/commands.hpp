@@ -12,7 +12,9 @@
   X(convert, "convert a mesh between OBJ, OFF, STL and PLY, optionally repaired") \
   X(eval, "coverage metrics of a path on a surface (U, C, O, Max, Cost, L, T)") \
   X(surface, "write a built-in benchmark surface (saddles, wok, bunny) as a mesh") \
-  X(baseline, "boustrophedon or spiral path in a surface's chart -> CSV")
+  X(baseline, "boustrophedon or spiral path in a surface's chart -> CSV")          \
+  X(plan, "the whole pipeline: surface -> optimised coverage path + files")       \
+  X(fit, "fit a trimmed B-spline surface to a disk-like mesh patch")
 
 namespace cli {
 using Args = std::vector<std::string>;

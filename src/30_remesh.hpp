@@ -1,0 +1,1236 @@
+namespace nuc {
+
+// [SECTION] Isotropic remeshing (paper Step 1)
+/// Parameters of remesh(). Only target_edge_length has no usable default.
+struct RemeshParams {
+  /// Target edge length L in mesh units (absolute, > 0). Edges end up in about [0.8, 4/3]·L.
+  double target_edge_length = 0;
+  /// Rounds of split / collapse / flip / relax / project. 10 is what MeshLab and
+  /// pmp-library use by default; fewer rounds leave the valences less regular.
+  int iterations = 10;
+  /// Interior edges whose dihedral angle (between face normals) exceeds this are kept as
+  /// feature polylines, in degrees; 0 disables feature detection (boundaries are always kept).
+  double feature_angle_deg = 60;
+  /// A vertex of a feature or boundary polyline where the polyline turns by more than
+  /// this (degrees, in (0, 180]) is a corner and stays put, like vertices where != 2
+  /// feature/boundary edges meet.
+  double corner_angle_deg = 60;
+  /// Project relaxed vertices back onto the input triangles (closest point within the
+  /// vertex's feature-bounded patch). false leaves them in the tangent plane; feature and
+  /// boundary vertices always stay on the input polylines.
+  bool project = true;
+  /// Face budget: the estimate area / (sqrt(3)/4 · L²) must not exceed it (checked
+  /// before any work), and the remesher stops with Code::budget_exceeded if splitting
+  /// ever produces more than twice as many faces.
+  size_t max_faces = 20'000'000;
+  /// Optional: called once per iteration (stage "remesh"); returning false cancels.
+  ProgressFn progress;
+};
+
+/// What remesh() did. Counts are summed over all iterations.
+struct RemeshReport {
+  Index input_faces = 0;        ///< triangles after triangulating the input
+  Index output_faces = 0, output_vertices = 0;
+  Index feature_edges = 0;      ///< input edges kept as features (dihedral test), boundaries excluded
+  Index boundary_edges = 0;     ///< input boundary edges
+  Index polylines = 0;          ///< feature/boundary polylines (chains between corners, or closed loops)
+  Index corners = 0;            ///< fixed vertices (polyline ends, junctions and sharp turns)
+  Index patches = 0;            ///< surface regions bounded by features (each has its own search tree)
+  size_t splits = 0, collapses = 0, flips = 0;
+  int iterations = 0;
+};
+
+/// Explicit isotropic remeshing (Botsch & Kobbelt 2004): per iteration, split edges longer
+/// than 4/3·L, collapse edges shorter than 4/5·L, flip edges towards valence 6 (4 on
+/// boundaries), relax vertices tangentially (area-weighted centroid of their faces) and
+/// project them back onto the input. Features (see RemeshParams) and boundaries are kept
+/// as polylines: their vertices move only along the input polylines (by arc length) and
+/// their corners never move. Components, boundary loops and genus are preserved.
+/// The input may hold polygons (fan-triangulated first); the output holds triangles.
+/// Deterministic (no randomness). Input vertices referenced by no face are dropped.
+/// Errors (nothing is computed): Code::invalid_argument (L <= 0 or not finite, bad
+/// iterations or angles), Code::invalid_mesh (validate() problems, named),
+/// Code::budget_exceeded (too many output faces for max_faces), Code::cancelled.
+Status remesh(const Mesh& in, const RemeshParams& params, Mesh& out, RemeshReport* report = nullptr);
+
+/// Quality figures of a mesh against a target edge length L (and, optionally, against
+/// a reference surface). Lengths are relative to L, distances to the reference's
+/// bounding-box diagonal. Polygons are fan-triangulated for angles and sampling.
+struct MeshQuality {
+  Index vertices = 0, faces = 0, edges = 0;
+  double target_edge_length = 0;
+  double edge_mean = 0, edge_std = 0;   ///< relative to L
+  double edge_cv = 0;                   ///< std / mean
+  double edge_min = 0, edge_max = 0;    ///< relative to L
+  double in_band = 0;                   ///< fraction of edges with length in [0.8, 4/3]·L
+  double min_angle_deg = 0, max_angle_deg = 0;
+  double below_30 = 0;                  ///< fraction of triangle angles below 30 degrees
+  double valence6 = 0;                  ///< fraction of interior vertices with valence 6
+  Index interior_vertices = 0;
+  /// Sampled one-sided Hausdorff distances (vertices plus area-uniform samples of one
+  /// mesh, closest points on the other), divided by the reference bbox diagonal. NaN
+  /// without a reference.
+  double hausdorff_ref_to_mesh = std::numeric_limits<double>::quiet_NaN();
+  double hausdorff_mesh_to_ref = std::numeric_limits<double>::quiet_NaN();
+  double bbox_diagonal = 0;             ///< of the reference (of the mesh if none)
+  double hausdorff() const { return std::max(hausdorff_ref_to_mesh, hausdorff_mesh_to_ref); }
+};
+
+/// Computes MeshQuality for m (any valid polygon mesh). target_L <= 0 uses the mean edge
+/// length. With a reference, samples `hausdorff_samples` area-uniform points on each mesh
+/// (fixed seed: deterministic) in addition to all vertices.
+MeshQuality mesh_quality(const Mesh& m, double target_L, const Mesh* reference = nullptr,
+                         size_t hausdorff_samples = 100000);
+
+}  // namespace nuc
+
+//@@IMPLEMENTATION
+namespace nuc {
+namespace detail {
+
+// Triangle half-edge mesh used while remeshing. Face f owns half-edges 3f, 3f+1, 3f+2
+// (corner i to corner i+1), so next/prev/face are arithmetic and only `corner` (source
+// vertex) and `opp` (twin, kNone on a boundary) are stored. A dead face has
+// corner[3f] == kNone; dead faces and vertices are compacted after each collapse pass.
+// Invariant: vout[v] of a boundary vertex is its outgoing boundary half-edge, so a
+// counter-clockwise sweep h -> opp(prev(h)) from vout visits its whole fan.
+class Remesher {
+ public:
+  enum : uint8_t { kCorner = 1, kFeature = 2, kBoundary = 4, kDead = 8 };
+
+  // evolving mesh, per vertex
+  std::vector<Vec3> P;
+  std::vector<Index> vout, val;
+  // smooth vertex: an input triangle near it (search hint); non-corner feature vertex: its
+  // polyline; corner: its input vertex id
+  std::vector<Index> vhint;
+  std::vector<double> vt;          // feature vertex: arc-length parameter on its polyline
+  std::vector<uint8_t> vflag;
+  // per half-edge
+  std::vector<Index> corner, opp;
+  std::vector<Index> hline;        // polyline id of a feature/boundary edge, else kNone
+  // per face: its patch (input region bounded by features)
+  std::vector<Index> fpatch;
+
+  // input reference: triangles by patch, one search tree per patch
+  std::vector<Index> tri_patch, tri_local, patch_first, patch_tris;
+  std::vector<TriangleTree> trees;     // per patch, built when first needed (fallback)
+  std::vector<char> tree_built;
+  std::vector<Vec3> in_pts;
+  std::vector<Index> in_corner, in_nb;  // input corners; triangle across each edge within the patch
+  std::vector<Index> in_vstart, in_vtris;  // input half-edges by source vertex (compressed rows)
+  // polylines: ordered points with cumulative arc length
+  struct Line { Index first = 0, count = 0; bool closed = false; Index v_begin = kNone, v_end = kNone; double length = 0; };
+  std::vector<Line> lines;
+  std::vector<Vec3> line_pts;
+  std::vector<double> line_cum;
+
+  // scratch (reused: no per-operation allocation)
+  std::vector<uint32_t> stamp;
+  uint32_t stamp_id = 0;
+  std::vector<Vec3> acc_c, acc_n;
+  std::vector<double> acc_w;
+  std::vector<Index> line_nverts;   // non-corner mesh vertices on each polyline
+  struct OnLine { Index line; double t; Index v; };
+  std::vector<OnLine> on_line_;
+
+  double L = 1, high2 = 1, low2 = 1;
+  bool project = true;
+  size_t face_limit = 0;
+  size_t n_split = 0, n_collapse = 0, n_flip = 0;
+
+  static Index nxt(Index h) { return (h % 3 == 2) ? h - 2 : h + 1; }
+  static Index prv(Index h) { return (h % 3 == 0) ? h + 2 : h - 1; }
+  Index to(Index h) const { return corner[nxt(h)]; }
+  Index num_faces() const { return Index(corner.size() / 3); }
+  bool face_dead(Index f) const { return corner[3 * f] == kNone; }
+  bool is_bnd(Index v) const { return (vflag[v] & kBoundary) != 0; }
+
+  // Neighbours of v in counter-clockwise order.
+  template <class F> void for_neighbours(Index v, F&& f) const {
+    const Index start = vout[v];
+    Index h = start;
+    for (;;) {
+      f(corner[nxt(h)]);
+      const Index p = prv(h);
+      const Index o = opp[p];
+      if (o == kNone) { f(corner[p]); return; }
+      h = o;
+      if (h == start) return;
+    }
+  }
+  // Outgoing half-edges of v, counter-clockwise.
+  template <class F> void for_outgoing(Index v, F&& f) const {
+    const Index start = vout[v];
+    Index h = start;
+    for (;;) {
+      f(h);
+      const Index o = opp[prv(h)];
+      if (o == kNone) return;
+      h = o;
+      if (h == start) return;
+    }
+  }
+  // Sets vout[v] from any live outgoing half-edge h, rotating clockwise to the boundary.
+  void fix_out(Index v, Index h) {
+    const Index start = h;
+    while (opp[h] != kNone) {
+      h = nxt(opp[h]);
+      if (h == start) break;
+    }
+    vout[v] = h;
+  }
+
+  // ---- input ------------------------------------------------------------------------
+  // Fan-triangulates `m` into the half-edge arrays, dropping vertices no face uses (the
+  // others keep their order). in_pts / in_vstart / in_vtris stay as the input reference.
+  Status build(const Mesh& m) {
+    std::vector<Index>& vmap = vmap_;
+    vmap.assign(size_t(m.num_vertices()), kNone);
+    size_t ntri = 0;
+    for (Index f = 0; f < m.num_faces(); ++f) {
+      ntri += size_t(m.face_size(f) - 2);
+      for (Index i = 0; i < m.face_size(f); ++i) vmap[m.face_vertex(f, i)] = 0;
+    }
+    Index nv = 0;
+    in_pts.clear();
+    in_pts.reserve(m.positions.size());
+    for (Index v = 0; v < m.num_vertices(); ++v)
+      if (vmap[v] == 0) { vmap[v] = nv++; in_pts.push_back(m.positions[v]); }
+    corner.resize(3 * ntri);
+    Index* c = corner.data();
+    for (Index f = 0; f < m.num_faces(); ++f) {
+      const Index* fi = m.face_begin(f);
+      for (Index i = 1; i + 1 < m.face_size(f); ++i) { *c++ = vmap[fi[0]]; *c++ = vmap[fi[i]]; *c++ = vmap[fi[i + 1]]; }
+    }
+    P = in_pts;
+    opp.assign(corner.size(), kNone);
+    hline.assign(corner.size(), kNone);
+    // outgoing half-edges bucketed by source vertex (kept: the projection walks use it)
+    std::vector<Index>& start = in_vstart;
+    std::vector<Index>& he = in_vtris;
+    start.assign(size_t(nv) + 1, 0);
+    he.resize(corner.size());
+    for (Index v : corner) ++start[v + 1];
+    for (Index v = 0; v < nv; ++v) start[v + 1] += start[v];
+    {
+      std::vector<Index>& fill = fmap_;
+      fill.assign(start.begin(), start.end() - 1);
+      for (Index h = 0; h < Index(corner.size()); ++h) he[fill[corner[h]]++] = h;
+    }
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      if (opp[h] != kNone) continue;
+      const Index a = corner[h], b = to(h);
+      Index twin = kNone, twins = 0, same = 0;
+      for (Index k = start[b]; k < start[b + 1]; ++k)
+        if (to(he[k]) == a) { twin = he[k]; ++twins; }
+      for (Index k = start[a]; k < start[a + 1]; ++k)
+        if (he[k] != h && to(he[k]) == b) ++same;
+      if (twins + same > 1 || same > 0)
+        return error(Code::invalid_mesh, "remesh: edge (" + std::to_string(a) + ", " + std::to_string(b) +
+                                             ") is non-manifold or inconsistently oriented (triangle " +
+                                             std::to_string(h / 3) + ")");
+      if (twin != kNone) {
+        if (opp[twin] != kNone)
+          return error(Code::invalid_mesh, "remesh: edge (" + std::to_string(a) + ", " + std::to_string(b) + ") is non-manifold");
+        opp[h] = twin; opp[twin] = h;
+      }
+    }
+    vout.assign(size_t(nv), kNone);
+    val.assign(size_t(nv), 0);
+    vflag.assign(size_t(nv), 0);
+    for (Index v = 0; v < nv; ++v) {
+      if (start[v] == start[v + 1])
+        return error(Code::internal, "remesh: vertex " + std::to_string(v) + " is referenced by no face");
+      fix_out(v, he[start[v]]);
+      Index n = 0;
+      for_outgoing(v, [&](Index) { ++n; });
+      if (n != start[v + 1] - start[v])
+        return error(Code::invalid_mesh, "remesh: non-manifold vertex " + std::to_string(v) +
+                                             " (its faces form more than one fan)");
+      const bool b = opp[vout[v]] == kNone;
+      val[v] = n + (b ? 1 : 0);
+      if (b) vflag[v] |= kBoundary;
+    }
+    return Status::Ok();
+  }
+
+  // Feature edges, polylines, corners, patches and search trees over the input, which is
+  // still the current mesh at this point.
+  void setup_features(double feature_angle_deg, double corner_angle_deg, RemeshReport& rep) {
+    const Index nv = Index(P.size()), nf = num_faces();
+    const double pi = 3.14159265358979323846;
+    const double cos_feat = feature_angle_deg > 0 ? std::cos(feature_angle_deg * pi / 180) : -2.0;
+    const double cos_corner = std::cos(corner_angle_deg * pi / 180);
+    // unit face normals computed per edge: cheaper than touching a per-face array
+    auto fn = [&](Index f) {
+      return (P[corner[3 * f + 1]] - P[corner[3 * f]]).cross(P[corner[3 * f + 2]] - P[corner[3 * f]]).normalized();
+    };
+    // feature half-edges -> segments (one per undirected edge)
+    std::vector<Index> seg_h;  // a representative half-edge per segment
+    std::vector<char> is_feat(corner.size(), 0);
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      const Index o = opp[h];
+      if (o != kNone && o < h) continue;
+      bool feat = false;
+      if (o == kNone) { feat = true; ++rep.boundary_edges; }
+      else if (cos_feat > -2 && fn(h / 3).dot(fn(o / 3)) < cos_feat) { feat = true; ++rep.feature_edges; }
+      if (!feat) continue;
+      is_feat[h] = 1;
+      if (o != kNone) is_feat[o] = 1;
+      seg_h.push_back(h);
+    }
+    const Index ns = Index(seg_h.size());
+    // vertex -> incident segments (compressed rows)
+    std::vector<Index> vs_start(size_t(nv) + 1, 0), vs(2 * size_t(ns));
+    for (Index s = 0; s < ns; ++s) { ++vs_start[corner[seg_h[s]] + 1]; ++vs_start[to(seg_h[s]) + 1]; }
+    for (Index v = 0; v < nv; ++v) vs_start[v + 1] += vs_start[v];
+    {
+      std::vector<Index> fill(vs_start.begin(), vs_start.end() - 1);
+      for (Index s = 0; s < ns; ++s) { vs[fill[corner[seg_h[s]]]++] = s; vs[fill[to(seg_h[s])]++] = s; }
+    }
+    auto other = [&](Index s, Index v) { const Index a = corner[seg_h[s]]; return a == v ? to(seg_h[s]) : a; };
+    for (Index v = 0; v < nv; ++v) {
+      const Index deg = vs_start[v + 1] - vs_start[v];
+      if (deg == 0) continue;
+      vflag[v] |= kFeature;
+      bool c = deg != 2;
+      if (!c) {
+        const Vec3 d1 = (P[v] - P[other(vs[vs_start[v]], v)]).normalized();
+        const Vec3 d2 = (P[other(vs[vs_start[v] + 1], v)] - P[v]).normalized();
+        c = d1.dot(d2) < cos_corner;
+      }
+      if (c) { vflag[v] |= kCorner; ++rep.corners; }
+    }
+    // chains between corners, then closed loops without corners
+    vt.assign(size_t(nv), 0.0);
+    vhint.assign(size_t(nv), kNone);
+    std::vector<char> seg_done(size_t(ns), 0);
+    auto trace = [&](Index v0, Index s0, bool closed) {
+      Line ln;
+      ln.first = Index(line_pts.size());
+      ln.closed = closed;
+      ln.v_begin = v0;
+      const Index id = Index(lines.size());
+      Index v = v0, s = s0;
+      double cum = 0;
+      line_pts.push_back(P[v0]); line_cum.push_back(0);
+      for (;;) {
+        seg_done[s] = 1;
+        const Index h = seg_h[s];
+        hline[h] = id;
+        if (opp[h] != kNone) hline[opp[h]] = id;
+        const Index w = other(s, v);
+        cum += (P[w] - P[v]).norm();
+        line_pts.push_back(P[w]); line_cum.push_back(cum);
+        v = w;
+        if (v == v0 || (vflag[v] & kCorner)) break;
+        vhint[v] = id; vt[v] = cum;
+        Index next = kNone;
+        for (Index k = vs_start[v]; k < vs_start[v + 1]; ++k)
+          if (!seg_done[vs[k]]) { next = vs[k]; break; }
+        if (next == kNone) break;  // cannot happen: a non-corner has two segments
+        s = next;
+      }
+      ln.v_end = v;
+      ln.count = Index(line_pts.size()) - ln.first;
+      ln.length = cum;
+      lines.push_back(ln);
+    };
+    for (Index v = 0; v < nv; ++v)
+      if (vflag[v] & kCorner)
+        for (Index k = vs_start[v]; k < vs_start[v + 1]; ++k)
+          if (!seg_done[vs[k]]) trace(v, vs[k], false);
+    for (Index s = 0; s < ns; ++s)
+      if (!seg_done[s]) {
+        const Index v0 = corner[seg_h[s]];
+        vhint[v0] = Index(lines.size()); vt[v0] = 0;
+        trace(v0, s, true);
+      }
+    for (Index v = 0; v < nv; ++v)
+      if (vflag[v] & kCorner) vhint[v] = v;
+    rep.polylines = Index(lines.size());
+    line_nverts.assign(lines.size(), 0);
+    for (Index v = 0; v < nv; ++v)
+      if ((vflag[v] & kFeature) && !(vflag[v] & kCorner)) ++line_nverts[vhint[v]];
+    // patches: faces connected through non-feature edges
+    fpatch.assign(size_t(nf), kNone);
+    Index np = 0;
+    std::vector<Index> queue;
+    for (Index f0 = 0; f0 < nf; ++f0) {
+      if (fpatch[f0] != kNone) continue;
+      fpatch[f0] = np;
+      queue.assign(1, f0);
+      for (size_t qi = 0; qi < queue.size(); ++qi)
+        for (int k = 0; k < 3; ++k) {
+          const Index h = 3 * queue[qi] + k;
+          if (is_feat[h] || opp[h] == kNone) continue;
+          const Index g = opp[h] / 3;
+          if (fpatch[g] == kNone) { fpatch[g] = np; queue.push_back(g); }
+        }
+      ++np;
+    }
+    rep.patches = np;
+    tri_patch = fpatch;
+    patch_first.assign(size_t(np) + 1, 0);
+    for (Index f = 0; f < nf; ++f) ++patch_first[fpatch[f] + 1];
+    for (Index p = 0; p < np; ++p) patch_first[p + 1] += patch_first[p];
+    patch_tris.resize(size_t(nf));
+    tri_local.resize(size_t(nf));
+    {
+      std::vector<Index> fill(patch_first.begin(), patch_first.end() - 1);
+      for (Index f = 0; f < nf; ++f) {
+        const Index p = fpatch[f];
+        tri_local[f] = fill[p] - patch_first[p];
+        patch_tris[fill[p]++] = f;
+      }
+    }
+    trees.resize(size_t(np));
+    tree_built.assign(size_t(np), 0);
+    // a copy of the input for walks: corners, positions, neighbours inside the patch
+    in_corner = corner;
+    in_nb.resize(corner.size());
+    for (Index h = 0; h < Index(corner.size()); ++h)
+      in_nb[h] = (opp[h] == kNone || is_feat[h]) ? kNone : opp[h] / 3;
+    // smooth vertices: hint = an incident input triangle
+    for (Index v = 0; v < nv; ++v)
+      if (!(vflag[v] & kFeature)) vhint[v] = vout[v] / 3;
+  }
+
+  // ---- polylines by arc length -------------------------------------------------------
+  Vec3 line_eval(Index id, double t) const {
+    const Line& ln = lines[id];
+    if (ln.closed) {
+      t = std::fmod(t, ln.length);
+      if (t < 0) t += ln.length;
+    } else {
+      t = std::min(std::max(t, 0.0), ln.length);
+    }
+    const double* cum = line_cum.data() + ln.first;
+    Index k = Index(std::upper_bound(cum, cum + ln.count, t) - cum) - 1;  // segment [k, k+1]
+    k = std::min(std::max(k, Index(0)), ln.count - 2);
+    const double len = cum[k + 1] - cum[k];
+    const double u = len > 0 ? (t - cum[k]) / len : 0.0;
+    return (1 - u) * line_pts[ln.first + k] + u * line_pts[ln.first + k + 1];
+  }
+  // Parameter of vertex v on line `id`, as seen from parameter `near` (for corners at the
+  // ends of a line and for the seam of a closed line).
+  double param_on(Index v, Index id, double near) const {
+    const Line& ln = lines[id];
+    if (vflag[v] & kCorner) {
+      if (ln.v_begin == ln.v_end || ln.closed) return near < 0.5 * ln.length ? 0.0 : ln.length;
+      return vhint[v] == ln.v_begin ? 0.0 : ln.length;
+    }
+    double t = vt[v];
+    if (ln.closed) {
+      if (t - near > 0.5 * ln.length) t -= ln.length;
+      else if (near - t > 0.5 * ln.length) t += ln.length;
+    }
+    return t;
+  }
+  double wrap(Index id, double t) const {
+    const Line& ln = lines[id];
+    if (!ln.closed) return std::min(std::max(t, 0.0), ln.length);
+    t = std::fmod(t, ln.length);
+    return t < 0 ? t + ln.length : t;
+  }
+
+  // ---- projection onto the input patch ----------------------------------------------
+  const TriangleTree& patch_tree(Index p) {
+    if (!tree_built[p]) {
+      std::vector<Index> local;
+      std::vector<Vec3> lp;
+      std::vector<std::array<Index, 3>> lt;
+      std::vector<std::pair<Index, Index>> ids;  // (input vertex, local id), sorted
+      for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k)
+        for (int i = 0; i < 3; ++i) ids.push_back({in_corner[3 * patch_tris[k] + i], 0});
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (size_t i = 0; i < ids.size(); ++i) { ids[i].second = Index(i); lp.push_back(in_pts[ids[i].first]); }
+      for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k) {
+        std::array<Index, 3> t;
+        for (int i = 0; i < 3; ++i) {
+          const Index v = in_corner[3 * patch_tris[k] + i];
+          t[i] = std::lower_bound(ids.begin(), ids.end(), std::make_pair(v, Index(-1)))->second;
+        }
+        lt.push_back(t);
+      }
+      trees[p].build(lp, lt);
+      tree_built[p] = 1;
+    }
+    return trees[p];
+  }
+
+  // Closest point to q on the input patch of triangle t, found by walking from t to
+  // neighbours (across the edge or around the vertex holding the current foot point)
+  // while the distance drops: a vertex moves less than about L per step, so this takes
+  // one to a few triangle tests. Falls back to the patch's search tree after many steps.
+  Vec3 project_walk(const Vec3& q, Index& t) {
+    Vec3 bc;
+    const Index* c = &in_corner[3 * t];
+    Vec3 best = closest_point_on_triangle(q, in_pts[c[0]], in_pts[c[1]], in_pts[c[2]], &bc);
+    double d2 = (best - q).squaredNorm();
+    for (int step = 0; step < 48; ++step) {
+      const int zeros = (bc[0] == 0) + (bc[1] == 0) + (bc[2] == 0);
+      if (zeros == 0) return best;  // inside the triangle: a local minimum
+      Index next = kNone;
+      Vec3 next_p, next_bc;
+      double next_d2 = d2;
+      auto test = [&](Index u) {
+        if (u == kNone || u == t) return;
+        const Index* cu = &in_corner[3 * u];
+        Vec3 b;
+        const Vec3 p = closest_point_on_triangle(q, in_pts[cu[0]], in_pts[cu[1]], in_pts[cu[2]], &b);
+        const double e2 = (p - q).squaredNorm();
+        if (e2 < next_d2 || (e2 == next_d2 && next != kNone && u < next)) { next = u; next_p = p; next_bc = b; next_d2 = e2; }
+      };
+      if (zeros == 1) {
+        const int k = bc[0] == 0 ? 0 : bc[1] == 0 ? 1 : 2;  // foot on the edge opposite corner k
+        test(in_nb[3 * t + (k + 1) % 3]);
+      } else {
+        const int k = bc[0] != 0 ? 0 : bc[1] != 0 ? 1 : 2;  // foot at corner k
+        const Index v = in_corner[3 * t + k];
+        const Index patch = tri_patch[t];
+        for (Index i = in_vstart[v]; i < in_vstart[v + 1]; ++i)
+          if (tri_patch[in_vtris[i] / 3] == patch) test(in_vtris[i] / 3);
+      }
+      if (next == kNone || !(next_d2 < d2)) return best;
+      t = next; best = next_p; bc = next_bc; d2 = next_d2;
+    }
+    // long walk: let the tree decide, with the walk's distance as the bound
+    const Index p = tri_patch[t];
+    const TriangleTree::Hit hit = patch_tree(p).closest(q, d2);
+    if (hit.tri != kNone) { t = patch_tris[patch_first[p] + hit.tri]; return hit.point; }
+    return best;
+  }
+
+  void project_surface(Index v) { P[v] = project_walk(P[v], vhint[v]); }
+
+  // ---- local operations --------------------------------------------------------------
+  Index new_vertex(const Vec3& p, uint8_t flag, Index hint, double t, Index valence) {
+    P.push_back(p); vout.push_back(kNone); val.push_back(valence); vflag.push_back(flag);
+    vhint.push_back(hint); vt.push_back(t);
+    return Index(P.size()) - 1;
+  }
+  Index new_face(Index a, Index b, Index c, Index patch) {
+    corner.push_back(a); corner.push_back(b); corner.push_back(c);
+    opp.insert(opp.end(), 3, kNone);
+    hline.insert(hline.end(), 3, kNone);
+    fpatch.push_back(patch);
+    return Index(fpatch.size()) - 1;
+  }
+
+  // Splits the edge of half-edge h (a->b) at its midpoint (on the polyline for features).
+  void split(Index h) {
+    const Index o = opp[h];
+    const Index h1 = nxt(h), h2 = nxt(h1);
+    const Index a = corner[h], b = corner[h1], c = corner[h2];
+    const Index line = hline[h];
+    Vec3 pos;
+    uint8_t flag = o == kNone ? kBoundary : 0;
+    Index hint;
+    double t = 0;
+    if (line != kNone) {
+      const Index ref = (vflag[a] & kCorner) ? b : a;
+      const double tr = (vflag[ref] & kCorner) ? 0.5 * lines[line].length : vt[ref];
+      const double ta = param_on(a, line, tr), tb = param_on(b, line, ta);
+      t = wrap(line, 0.5 * (ta + tb));
+      pos = line_eval(line, t);
+      flag |= kFeature;
+      hint = line;
+      ++line_nverts[line];
+    } else {
+      pos = 0.5 * (P[a] + P[b]);
+      const Index d_opp = o == kNone ? kNone : corner[prv(o)];
+      if (!(vflag[a] & kFeature)) hint = vhint[a];
+      else if (!(vflag[b] & kFeature)) hint = vhint[b];
+      else if (!(vflag[c] & kFeature)) hint = vhint[c];  // a smooth vertex's faces are all in its patch
+      else if (d_opp != kNone && !(vflag[d_opp] & kFeature)) hint = vhint[d_opp];
+      else {
+        // everything around is on polylines: find the triangle under the midpoint by the patch tree
+        const Index p = fpatch[h / 3];
+        const TriangleTree::Hit hit = patch_tree(p).closest(pos);
+        hint = hit.tri != kNone ? patch_tris[patch_first[p] + hit.tri] : patch_tris[patch_first[p]];
+      }
+      // onto the surface at once: on a tight curve the chord midpoint lies deep inside,
+      // where later tests would see the wrong shape. Not if the foot is far from the chord
+      // (an edge across a gap): the halves must get shorter, or splitting never ends.
+      if (project) {
+        Index hint2 = hint;
+        const Vec3 foot = project_walk(pos, hint2);
+        if ((foot - pos).squaredNorm() < 0.0625 * (P[a] - P[b]).squaredNorm()) { pos = foot; hint = hint2; }
+      }
+    }
+    const Index m = new_vertex(pos, flag, hint, t, o == kNone ? 3 : 4);
+    const Index g = new_face(m, b, c, fpatch[h / 3]);
+    const Index g0 = 3 * g, g1 = g0 + 1, g2 = g0 + 2;
+    corner[h1] = m;
+    const Index oh1 = opp[h1];
+    opp[g1] = oh1; if (oh1 != kNone) opp[oh1] = g1;
+    hline[g1] = hline[h1];
+    opp[h1] = g2; opp[g2] = h1; hline[h1] = kNone;
+    hline[g0] = line;
+    if (vout[b] == h1) vout[b] = g1;
+    ++val[c];
+    if (o != kNone) {
+      const Index o1 = nxt(o), o2 = nxt(o1);
+      const Index d = corner[o2];
+      const Index k = new_face(m, a, d, fpatch[o / 3]);
+      const Index k0 = 3 * k, k1 = k0 + 1, k2 = k0 + 2;
+      corner[o1] = m;
+      const Index oo1 = opp[o1];
+      opp[k1] = oo1; if (oo1 != kNone) opp[oo1] = k1;
+      hline[k1] = hline[o1];
+      opp[o1] = k2; opp[k2] = o1; hline[o1] = kNone;
+      opp[h] = k0; opp[k0] = h; hline[k0] = line;
+      opp[o] = g0; opp[g0] = o;
+      if (vout[a] == o1) vout[a] = k1;
+      ++val[d];
+    }
+    vout[m] = g0;
+    ++n_split;
+  }
+
+  // Checks whether the edge of h (in face fl; the twin face fr may be missing) may be
+  // collapsed, removing v0 (the source of h if rm_src, else its target) into v1, which
+  // moves to pnew (move_v1) or stays.
+  bool collapse_ok(Index h, bool rm_src, const Vec3& pnew, bool move_v1) {
+    const Index v0 = rm_src ? corner[h] : to(h), v1 = rm_src ? to(h) : corner[h];
+    const uint8_t f0 = vflag[v0];
+    if (f0 & kCorner) return false;
+    if ((f0 & kFeature) && hline[h] == kNone) return false;   // a feature vertex slides along its line only
+    // On a polyline the count decides: collapse only if the chain's uniform spacing gets
+    // closer to L (relaxation then resamples the chain evenly). A lone length test would
+    // leave chains at half length, as merging two short edges makes one long one.
+    const Index line = (f0 & kFeature) ? vhint[v0] : kNone;
+    if (line != kNone) {
+      const Index edges = line_nverts[line] + (lines[line].closed ? 0 : 1);
+      if (edges - 1 < (lines[line].closed ? 3 : 1)) return false;
+      const double now = lines[line].length / (double(edges) * L), after = lines[line].length / (double(edges - 1) * L);
+      if (std::max(after, 1 / after) >= std::max(now, 1 / now)) return false;
+    }
+    const Index o = opp[h];
+    if ((f0 & kBoundary) && (vflag[v1] & kBoundary) && o != kNone) return false;
+    const Index h1 = nxt(h), h2 = nxt(h1);
+    const Index vl = corner[h2];
+    if (opp[h1] == kNone && opp[h2] == kNone) return false;           // lone triangle
+    if (hline[h1] != kNone && hline[h2] != kNone) return false;       // would merge two polyline edges
+    if (val[vl] - 1 < (is_bnd(vl) ? 2 : 3)) return false;
+    Index vr = kNone;
+    if (o != kNone) {
+      const Index o1 = nxt(o), o2 = nxt(o1);
+      vr = corner[o2];
+      if (vr == vl) return false;
+      if (opp[o1] == kNone && opp[o2] == kNone) return false;
+      if (hline[o1] != kNone && hline[o2] != kNone) return false;
+      if (val[vr] - 1 < (is_bnd(vr) ? 2 : 3)) return false;
+    }
+    const Index merged = val[v0] + val[v1] - (o == kNone ? 3 : 4);
+    if (merged < (is_bnd(v1) ? 2 : 3)) return false;
+    // link condition: the only common neighbours of v0 and v1 are vl and vr
+    if (stamp.size() < P.size()) stamp.resize(P.size() + P.size() / 2, 0u);
+    if (++stamp_id == 0) { std::fill(stamp.begin(), stamp.end(), 0u); stamp_id = 1; }
+    bool ok = true;
+    for_neighbours(v0, [&](Index n) {
+      stamp[n] = stamp_id;
+      if (n == v1) return;
+      const double d2 = (pnew - P[n]).squaredNorm();
+      // the next vertex along the polyline may come closer to 2L: resampling evens it out
+      const bool along = line != kNone && (vflag[n] & kFeature) && ((vflag[n] & kCorner) || vhint[n] == line);
+      if (d2 > (along ? 4 * L * L : high2)) ok = false;
+    });
+    if (!ok) return false;
+    for_neighbours(v1, [&](Index n) {
+      if (stamp[n] == stamp_id && n != vl && n != vr && n != v0) ok = false;
+      if (move_v1 && n != v0 && (pnew - P[n]).squaredNorm() > high2) ok = false;
+    });
+    if (!ok) return false;
+    // no face may turn by 60 degrees or more (folds, slivers)
+    const Index fl = h / 3, fr = o == kNone ? kNone : o / 3;
+    auto fan_ok = [&](Index v) {
+      bool good = true;
+      for_outgoing(v, [&](Index g) {
+        const Index f = g / 3;
+        if (!good || f == fl || f == fr) return;
+        const Vec3& p1 = P[corner[nxt(g)]];
+        const Vec3& p2 = P[corner[prv(g)]];
+        const Vec3 nold = (p1 - P[v]).cross(p2 - P[v]);
+        const Vec3 nnew = (p1 - pnew).cross(p2 - pnew);
+        const double d = nold.dot(nnew);
+        if (!(d > 0) || d * d < 0.25 * nold.squaredNorm() * nnew.squaredNorm()) good = false;  // turns >= 60 deg
+      });
+      return good;
+    };
+    if (!fan_ok(v0)) return false;
+    if (move_v1 && !fan_ok(v1)) return false;
+    return true;
+  }
+
+  void collapse(Index h, bool rm_src, const Vec3& pnew) {
+    const Index v0 = rm_src ? corner[h] : to(h), v1 = rm_src ? to(h) : corner[h];
+    const Index o = opp[h];
+    const Index h1 = nxt(h), h2 = nxt(h1);
+    const Index vl = corner[h2];
+    const Index vr = o == kNone ? kNone : corner[prv(o)];
+    for_outgoing(v0, [&](Index g) { corner[g] = v1; });
+    // a removed face's two other edges become one: link their outer twins
+    Index cand[8];
+    int nc = 0;
+    auto glue = [&](Index e1, Index e2) {
+      const Index a = opp[e1], b = opp[e2];
+      const Index line = hline[e1] != kNone ? hline[e1] : hline[e2];
+      if (a != kNone) { opp[a] = b; hline[a] = line; cand[nc++] = a; cand[nc++] = nxt(a); }
+      if (b != kNone) { opp[b] = a; hline[b] = line; cand[nc++] = b; cand[nc++] = nxt(b); }
+    };
+    glue(h1, h2);
+    if (o != kNone) glue(nxt(o), prv(o));
+    const Index fl = h / 3;
+    corner[3 * fl] = corner[3 * fl + 1] = corner[3 * fl + 2] = kNone;
+    if (o != kNone) { const Index fr = o / 3; corner[3 * fr] = corner[3 * fr + 1] = corner[3 * fr + 2] = kNone; }
+    val[v1] = val[v0] + val[v1] - (o == kNone ? 3 : 4);
+    --val[vl];
+    if (vr != kNone) --val[vr];
+    // new outgoing half-edges: the surviving twins (or their successors) start at v1, vl, vr
+    auto refix = [&](Index x) {
+      for (int i = 0; i < nc; ++i)
+        if (corner[cand[i]] == x) { fix_out(x, cand[i]); return; }
+    };
+    refix(v1); refix(vl);
+    if (vr != kNone) refix(vr);
+    if (vflag[v0] & kFeature) --line_nverts[vhint[v0]];
+    P[v1] = pnew;
+    vflag[v0] = kDead;
+    vout[v0] = kNone;
+    ++n_collapse;
+  }
+
+  // Squared sine of the smallest angle of triangle (a, b, c): the smallest angle faces the
+  // shortest edge, so sin^2 = |cross|^2 / (product of the two longer squared edges).
+  static double min_sin2(const Vec3& a, const Vec3& b, const Vec3& c) {
+    const double e0 = (b - c).squaredNorm(), e1 = (c - a).squaredNorm(), e2 = (a - b).squaredNorm();
+    const double cr = (b - a).cross(c - a).squaredNorm();
+    const double lo = std::min(e0, std::min(e1, e2));
+    const double den = (e0 * e1 * e2) / (lo > 0 ? lo : 1);
+    return den > 0 ? cr / den : 0;
+  }
+
+  // Topological and geometric test for flipping the edge of h; `q_new` receives the
+  // quality (min_sin2) of the pair after the flip.
+  bool flip_ok(Index h, double& q_new) const {
+    const Index o = opp[h];
+    if (o == kNone || hline[h] != kNone) return false;
+    const Index a = corner[h], b = corner[nxt(h)], c = corner[prv(h)], d = corner[prv(o)];
+    if (c == d) return false;
+    if (val[a] - 1 < (is_bnd(a) ? 2 : 3) || val[b] - 1 < (is_bnd(b) ? 2 : 3)) return false;
+    const Vec3 &pa = P[a], &pb = P[b], &pc = P[c], &pd = P[d];
+    // both new triangles must face the way the old pair did
+    const Vec3 n = (pb - pa).cross(pc - pa) + (pa - pb).cross(pd - pb);
+    const Vec3 n1 = (pd - pa).cross(pc - pa), n2 = (pb - pd).cross(pc - pd);
+    if (!(n1.dot(n) > 0 && n2.dot(n) > 0 && n1.dot(n2) > 0)) return false;
+    q_new = std::min(min_sin2(pa, pd, pc), min_sin2(pd, pb, pc));
+    bool exists = false;
+    for_neighbours(c, [&](Index x) { if (x == d) exists = true; });
+    return !exists;
+  }
+  void flip(Index h) {
+    const Index o = opp[h];
+    const Index h1 = nxt(h), h2 = nxt(h1), o1 = nxt(o), o2 = nxt(o1);
+    const Index a = corner[h], b = corner[h1], c = corner[h2], d = corner[o2];
+    // old twins and lines of the four outer edges
+    const Index t_bc = opp[h1], t_ca = opp[h2], t_ad = opp[o1], t_db = opp[o2];
+    const Index l_bc = hline[h1], l_ca = hline[h2], l_ad = hline[o1], l_db = hline[o2];
+    // new faces: (d, c, a) on h, h1, h2 and (c, d, b) on o, o1, o2
+    corner[h] = d; corner[h1] = c; corner[h2] = a;
+    corner[o] = c; corner[o1] = d; corner[o2] = b;
+    auto link = [&](Index e, Index t, Index l) { opp[e] = t; hline[e] = l; if (t != kNone) opp[t] = e; };
+    link(h1, t_ca, l_ca);   // c->a
+    link(h2, t_ad, l_ad);   // a->d
+    link(o1, t_db, l_db);   // d->b
+    link(o2, t_bc, l_bc);   // b->c
+    auto remap = [&](Index v) {
+      Index& e = vout[v];
+      if (e == h) e = h2; else if (e == o) e = o2;
+      else if (e == h1) e = o2; else if (e == h2) e = h1;
+      else if (e == o1) e = h2; else if (e == o2) e = o1;
+    };
+    remap(a); remap(b); remap(c); remap(d);
+    --val[a]; --val[b]; ++val[c]; ++val[d];
+    ++n_flip;
+  }
+
+#ifdef NUC_REMESH_DEBUG
+  // Full consistency check (development aid): twins, corners, valences, boundary flags.
+  std::string check() const {
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      if (corner[h] == kNone) continue;
+      const Index o = opp[h];
+      if (o != kNone) {
+        if (corner[o] == kNone) return "twin in dead face h=" + std::to_string(h);
+        if (opp[o] != h) return "asymmetric twin h=" + std::to_string(h);
+        if (corner[o] != to(h) || to(o) != corner[h]) return "twin vertices h=" + std::to_string(h);
+        if (hline[o] != hline[h]) return "twin lines h=" + std::to_string(h);
+      }
+      if (corner[h] == to(h)) return "degenerate face " + std::to_string(h / 3);
+      if (h % 3 == 0) {
+        const double a2 = (P[corner[h + 1]] - P[corner[h]]).cross(P[corner[h + 2]] - P[corner[h]]).squaredNorm();
+        if (a2 < 1e-12 * L * L * L * L)
+          return "flat face " + std::to_string(h / 3) + " (" + std::to_string(corner[h]) + " " + std::to_string(corner[h + 1]) +
+                 " " + std::to_string(corner[h + 2]) + ") flags " + std::to_string(vflag[corner[h]]) + " " +
+                 std::to_string(vflag[corner[h + 1]]) + " " + std::to_string(vflag[corner[h + 2]]);
+      }
+    }
+    for (Index v = 0; v < Index(P.size()); ++v) {
+      if (vflag[v] & kDead) continue;
+      if (corner[vout[v]] != v) return "vout v=" + std::to_string(v);
+      Index n = 0;
+      for_neighbours(v, [&](Index) { ++n; });
+      if (n != val[v]) return "valence v=" + std::to_string(v) + " " + std::to_string(n) + " vs " + std::to_string(val[v]);
+      if (((vflag[v] & kBoundary) != 0) != (opp[vout[v]] == kNone)) return "boundary flag v=" + std::to_string(v);
+    }
+    return "";
+  }
+#endif
+
+  // ---- passes ------------------------------------------------------------------------
+  // Rounds: the long edges present at the start of a round are split at their midpoints,
+  // longest first (edges made by a split wait for the next round: re-splitting a fresh
+  // half or median at once grows needles). Slots are reused by splits, so the list holds
+  // vertex pairs.
+  struct LongEdge { double len2; Index a, b; };
+  std::vector<LongEdge> long_edges_;
+  Index find_halfedge(Index a, Index b) const {
+    Index found = kNone;
+    for_outgoing(a, [&](Index h) { if (to(h) == b) found = h; });
+    if (found == kNone) for_outgoing(b, [&](Index h) { if (to(h) == a) found = h; });
+    return found;
+  }
+  Status split_pass() {
+    for (int round = 0; round < 64; ++round) {
+      long_edges_.clear();
+      for (Index h = 0; h < Index(corner.size()); ++h) {
+        const Index o = opp[h];
+        if (o != kNone && o < h) continue;
+        const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
+        if (l2 > high2) long_edges_.push_back({l2, corner[h], to(h)});
+      }
+      if (long_edges_.empty()) break;
+      std::sort(long_edges_.begin(), long_edges_.end(), [](const LongEdge& x, const LongEdge& y) {
+        return x.len2 > y.len2 || (x.len2 == y.len2 && (x.a < y.a || (x.a == y.a && x.b < y.b)));
+      });
+      if (size_t(num_faces()) + 2 * long_edges_.size() > face_limit)
+        return error(Code::budget_exceeded, "remesh: more than " + std::to_string(face_limit) +
+                                                " faces while splitting (max_faces too small for this L)");
+      for (const LongEdge& e : long_edges_) {
+        const Index h = find_halfedge(e.a, e.b);
+        if (h != kNone) split(h);
+      }
+    }
+    return Status::Ok();
+  }
+
+  // |sum of face area vectors| / sum of their norms over the fan of v: 1 on a flat fan,
+  // smaller where the surface bends (tips, ridges, saddles).
+  double flatness(Index v) const {
+    Vec3 sum = Vec3::Zero();
+    double total = 0;
+    const Vec3 p = P[v];
+    for_outgoing(v, [&](Index h) {
+      const Vec3 n = (P[corner[nxt(h)]] - p).cross(P[corner[prv(h)]] - p);
+      sum += n;
+      total += n.norm();
+    });
+    return total > 0 ? sum.norm() / total : 1.0;
+  }
+  static constexpr double kCurvedGap = 0.03;  // flatness difference that counts as clearly more curved
+
+  void collapse_pass() {
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      if (corner[h] == kNone) { h += 2 - h % 3; continue; }
+      const Index o = opp[h];
+      if (o != kNone && o < h) continue;
+      const Index a = corner[h], b = to(h);
+      if ((P[a] - P[b]).squaredNorm() >= low2) continue;
+      const uint8_t fa = vflag[a], fb = vflag[b];
+      // two free vertices meet at the midpoint; otherwise a constrained one stays put
+      const bool free_a = !(fa & (kFeature | kCorner)), free_b = !(fb & (kFeature | kCorner));
+      // of two free vertices, a clearly more curved one (a tip, a ridge) stays put: a
+      // midpoint there would shave the shape; otherwise they meet at the midpoint
+      int keep = 0;  // +1: keep a, -1: keep b
+      if (free_a && free_b) {
+        const double fa_ = flatness(a), fb_ = flatness(b);
+        keep = fa_ + kCurvedGap < fb_ ? 1 : fb_ + kCurvedGap < fa_ ? -1 : 0;
+        if (keep == 0) {
+          Index hint = vhint[b];
+          Vec3 mid = 0.5 * (P[a] + P[b]);
+          if (project) mid = project_walk(mid, hint);
+          if (collapse_ok(h, true, mid, true)) { collapse(h, true, mid); vhint[b] = hint; continue; }
+        }
+      }
+      // remove the free one first, else the flatter one, else the one of lower valence
+      const bool rm_a_first = (free_a != free_b) ? free_a : keep != 0 ? keep < 0 : val[a] <= val[b];
+      if (collapse_ok(h, rm_a_first, rm_a_first ? P[b] : P[a], false)) {
+        collapse(h, rm_a_first, rm_a_first ? P[b] : P[a]);
+        continue;
+      }
+      if (collapse_ok(h, !rm_a_first, rm_a_first ? P[a] : P[b], false))
+        collapse(h, !rm_a_first, rm_a_first ? P[a] : P[b]);
+    }
+  }
+
+  // Flips towards valence 6 (4 on boundaries) unless that makes a triangle with an angle
+  // below both kFlipAngle and the pair's current smallest angle; a pair whose smallest
+  // angle is below kBadAngle is flipped whenever that raises it, whatever the valences.
+  void flip_pass() {
+    const double s_ok = std::pow(std::sin(kFlipAngle), 2), s_bad = std::pow(std::sin(kBadAngle), 2);
+    const Index nf = num_faces();
+    fq_.resize(size_t(nf));
+    for (Index f = 0; f < nf; ++f) fq_[f] = min_sin2(P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]);
+    auto target = [&](Index v) { return is_bnd(v) ? 4 : 6; };
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      const Index o = opp[h];
+      if (o == kNone || o < h || hline[h] != kNone) continue;
+      const Index a = corner[h], b = corner[nxt(h)], c = corner[prv(h)], d = corner[prv(o)];
+      const int da = val[a] - target(a), db = val[b] - target(b), dc = val[c] - target(c), dd = val[d] - target(d);
+      const int before = std::abs(da) + std::abs(db) + std::abs(dc) + std::abs(dd);
+      const int after = std::abs(da - 1) + std::abs(db - 1) + std::abs(dc + 1) + std::abs(dd + 1);
+      const double q_old = std::min(fq_[h / 3], fq_[o / 3]);
+      const bool valence_gain = after < before;
+      if (!valence_gain && !(q_old < s_bad)) continue;
+      double q_new = 0;
+      if (!flip_ok(h, q_new)) continue;
+      const bool go = valence_gain ? (q_new >= std::min(q_old, s_ok)) : (q_new > q_old * 1.1);
+      if (!go) continue;
+      flip(h);
+      fq_[h / 3] = min_sin2(P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]);
+      fq_[o / 3] = min_sin2(P[corner[o]], P[corner[nxt(o)]], P[corner[prv(o)]]);
+    }
+  }
+  std::vector<double> fq_;
+  static constexpr double kFlipAngle = 25 * 3.14159265358979323846 / 180;
+  static constexpr double kBadAngle = 20 * 3.14159265358979323846 / 180;
+
+  // Spaces the vertices of every polyline evenly by arc length between its corners (the
+  // fixed point of tangential relaxation along the line). Order along a line never
+  // changes (splits insert at mid-parameter), so sorting by parameter recovers it.
+  void resample_lines() {
+    on_line_.clear();
+    for (Index v = 0; v < Index(P.size()); ++v)
+      if ((vflag[v] & kFeature) && !(vflag[v] & (kCorner | kDead))) on_line_.push_back({vhint[v], vt[v], v});
+    std::sort(on_line_.begin(), on_line_.end(), [](const OnLine& x, const OnLine& y) {
+      return x.line < y.line || (x.line == y.line && (x.t < y.t || (x.t == y.t && x.v < y.v)));
+    });
+    for (size_t i = 0; i < on_line_.size();) {
+      size_t j = i;
+      while (j < on_line_.size() && on_line_[j].line == on_line_[i].line) ++j;
+      const Index id = on_line_[i].line;
+      const Line& ln = lines[id];
+      const double n = double(j - i);
+      // uniform targets; closed loops keep their rotation (offset = mean of t_k - k * step)
+      const double step = ln.closed ? ln.length / n : ln.length / (n + 1);
+      double off = ln.closed ? 0.0 : step;
+      if (ln.closed) {
+        for (size_t k = i; k < j; ++k) off += on_line_[k].t - double(k - i) * step;
+        off /= n;
+      }
+      // in order along the line, each vertex moves at most L/2 towards its target, stays
+      // between its neighbours and keeps its faces from turning (as in the interior)
+      for (size_t k = i; k < j; ++k) {
+        const Index v = on_line_[k].v;
+        const double t = on_line_[k].t;
+        double goal = off + double(k - i) * step;
+        goal = t + std::min(std::max(goal - t, -0.5 * L), 0.5 * L);
+        const double lo = k > i ? on_line_[k - 1].t : (ln.closed ? on_line_[j - 1].t - ln.length : 0.0);
+        const double hi = k + 1 < j ? on_line_[k + 1].t : (ln.closed ? on_line_[i].t + ln.length : ln.length);
+        const double gap = 0.05 * (hi - lo);
+        goal = std::min(std::max(goal, lo + gap), hi - gap);
+        const Vec3 q = line_eval(id, goal);
+        if (!fan_turns_less_than_60(v, q)) continue;
+        on_line_[k].t = goal;  // the next vertex sees the moved one as its lower bound
+        vt[v] = wrap(id, goal);
+        P[v] = q;
+      }
+      i = j;
+    }
+  }
+
+  void relax_pass() {
+    const Index nv = Index(P.size()), nf = num_faces();
+    acc_c.assign(size_t(nv), Vec3::Zero());
+    acc_n.assign(size_t(nv), Vec3::Zero());
+    acc_w.assign(size_t(nv), 0.0);
+    for (Index f = 0; f < nf; ++f) {
+      if (face_dead(f)) continue;
+      const Index i0 = corner[3 * f], i1 = corner[3 * f + 1], i2 = corner[3 * f + 2];
+      const Vec3 &p0 = P[i0], &p1 = P[i1], &p2 = P[i2];
+      const Vec3 n = (p1 - p0).cross(p2 - p0);
+      const double w = n.norm();
+      const Vec3 c = (w / 3.0) * (p0 + p1 + p2);
+      acc_c[i0] += c; acc_c[i1] += c; acc_c[i2] += c;
+      acc_w[i0] += w; acc_w[i1] += w; acc_w[i2] += w;
+      acc_n[i0] += n; acc_n[i1] += n; acc_n[i2] += n;
+    }
+    resample_lines();
+    for (Index v = 0; v < nv; ++v) {
+      const uint8_t fl = vflag[v];
+      if (fl & (kDead | kCorner | kFeature)) continue;
+      if (!(acc_w[v] > 0)) continue;
+      const Vec3 old = P[v];
+      const Vec3 u = acc_c[v] / acc_w[v] - old;
+      const double nn = acc_n[v].squaredNorm();
+      if (!(nn > 0)) continue;
+      Vec3 q = old + u - acc_n[v] * (acc_n[v].dot(u) / nn);
+      Index hint = vhint[v];
+      if (project) q = project_walk(q, hint);
+      if (!fan_turns_less_than_60(v, q)) continue;  // would fold or twist a face: stay
+      P[v] = q;
+      vhint[v] = hint;
+    }
+  }
+
+  // True if moving v to q turns none of its faces by 60 degrees or more.
+  bool fan_turns_less_than_60(Index v, const Vec3& q) const {
+    const Vec3 p = P[v];
+    bool ok = true;
+    for_outgoing(v, [&](Index h) {
+      const Vec3& p1 = P[corner[nxt(h)]];
+      const Vec3& p2 = P[corner[prv(h)]];
+      const Vec3 n0 = (p1 - p).cross(p2 - p), n1 = (p1 - q).cross(p2 - q);
+      const double d = n0.dot(n1);
+      if (!(d > 0) || d * d < 0.25 * n0.squaredNorm() * n1.squaredNorm()) ok = false;
+    });
+    return ok;
+  }
+
+  // Drops dead faces and vertices (indices keep their order: deterministic).
+  void compact() {
+    const Index nv = Index(P.size()), nf = num_faces();
+    vmap_.resize(size_t(nv)); fmap_.resize(size_t(nf));
+    Index nv2 = 0, nf2 = 0;
+    for (Index v = 0; v < nv; ++v) vmap_[v] = (vflag[v] & kDead) ? kNone : nv2++;
+    for (Index f = 0; f < nf; ++f) fmap_[f] = face_dead(f) ? kNone : nf2++;
+    if (nv2 == nv && nf2 == nf) return;
+    auto hmap = [&](Index h) { return h == kNone ? kNone : 3 * fmap_[h / 3] + h % 3; };
+    for (Index f = 0; f < nf; ++f) {
+      const Index g = fmap_[f];
+      if (g == kNone) continue;
+      for (int k = 0; k < 3; ++k) {
+        corner[3 * g + k] = vmap_[corner[3 * f + k]];
+        opp[3 * g + k] = hmap(opp[3 * f + k]);
+        hline[3 * g + k] = hline[3 * f + k];
+      }
+      fpatch[g] = fpatch[f];
+    }
+    corner.resize(3 * size_t(nf2)); opp.resize(3 * size_t(nf2)); hline.resize(3 * size_t(nf2)); fpatch.resize(size_t(nf2));
+    for (Index v = 0; v < nv; ++v) {
+      const Index w = vmap_[v];
+      if (w == kNone) continue;
+      P[w] = P[v]; vout[w] = hmap(vout[v]); val[w] = val[v]; vflag[w] = vflag[v]; vhint[w] = vhint[v]; vt[w] = vt[v];
+    }
+    P.resize(size_t(nv2)); vout.resize(size_t(nv2)); val.resize(size_t(nv2)); vflag.resize(size_t(nv2));
+    vhint.resize(size_t(nv2)); vt.resize(size_t(nv2));
+  }
+  std::vector<Index> vmap_, fmap_;
+};
+
+inline Vec3 sample_triangle(const Vec3& a, const Vec3& b, const Vec3& c, Rng& rng) {
+  double u = rng.uniform(), v = rng.uniform();
+  if (u + v > 1) { u = 1 - u; v = 1 - v; }
+  return a + u * (b - a) + v * (c - a);
+}
+
+// Largest distance from the (referenced) vertices and `n` area-uniform samples of `from` to `to`.
+inline double one_sided_hausdorff(const std::vector<Vec3>& from_pts, const std::vector<std::array<Index, 3>>& from_tris,
+                                  const TriangleTree& to, size_t n, uint64_t seed) {
+  double worst = 0;
+  std::vector<char> used(from_pts.size(), 0);
+  for (const auto& t : from_tris) used[t[0]] = used[t[1]] = used[t[2]] = 1;
+  for (size_t i = 0; i < from_pts.size(); ++i)
+    if (used[i]) worst = std::max(worst, to.closest(from_pts[i]).dist2);
+  if (n > 0 && !from_tris.empty()) {
+    std::vector<double> cdf(from_tris.size());
+    double total = 0;
+    for (size_t i = 0; i < from_tris.size(); ++i) {
+      const auto& t = from_tris[i];
+      total += (from_pts[t[1]] - from_pts[t[0]]).cross(from_pts[t[2]] - from_pts[t[0]]).norm();
+      cdf[i] = total;
+    }
+    Rng rng(seed);
+    for (size_t s = 0; s < n && total > 0; ++s) {
+      const double x = rng.uniform() * total;
+      size_t i = size_t(std::upper_bound(cdf.begin(), cdf.end(), x) - cdf.begin());
+      if (i >= cdf.size()) i = cdf.size() - 1;
+      const auto& t = from_tris[i];
+      const Vec3 p = sample_triangle(from_pts[t[0]], from_pts[t[1]], from_pts[t[2]], rng);
+      worst = std::max(worst, to.closest(p).dist2);
+    }
+  }
+  return std::sqrt(worst);
+}
+
+}  // namespace detail
+
+#ifdef NUC_REMESH_DEBUG
+#define NUC_REMESH_CHECK(r, stage) do { const std::string why = (r).check(); \
+  if (!why.empty()) return error(Code::internal, std::string("remesh: after ") + stage + ": " + why); } while (0)
+#else
+#define NUC_REMESH_CHECK(r, stage) do { } while (0)
+#endif
+
+Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* report) {
+  const double L = prm.target_edge_length;
+  if (!std::isfinite(L) || !(L > 0))
+    return error(Code::invalid_argument, "remesh: target_edge_length must be finite and > 0 (got " + std::to_string(L) + ")");
+  if (prm.iterations < 0 || prm.iterations > 1000)
+    return error(Code::invalid_argument, "remesh: iterations must be in [0, 1000] (got " + std::to_string(prm.iterations) + ")");
+  if (!(prm.feature_angle_deg >= 0 && prm.feature_angle_deg <= 180))
+    return error(Code::invalid_argument, "remesh: feature_angle_deg must be in [0, 180] (got " + std::to_string(prm.feature_angle_deg) + ")");
+  if (!(prm.corner_angle_deg > 0 && prm.corner_angle_deg <= 180))
+    return error(Code::invalid_argument, "remesh: corner_angle_deg must be in (0, 180] (got " + std::to_string(prm.corner_angle_deg) + ")");
+  if (prm.max_faces == 0 || prm.max_faces > size_t(std::numeric_limits<Index>::max() / 8))
+    return error(Code::invalid_argument, "remesh: max_faces must be in [1, " + std::to_string(std::numeric_limits<Index>::max() / 8) + "]");
+  const ValidationReport vr = validate(in);
+  if (!vr.ok()) { Status st = vr.status(); st.message = "remesh: " + st.message; return st; }
+  // face budget from the area, before any work
+  const double area = in.area();
+  const double estimate = area / (std::sqrt(3.0) / 4.0 * L * L);
+  if (!(estimate <= double(prm.max_faces)))
+    return error(Code::budget_exceeded, "remesh: target_edge_length " + std::to_string(L) + " would give about " +
+                                            std::to_string(estimate) + " faces, more than max_faces = " +
+                                            std::to_string(prm.max_faces));
+  size_t ntri = 0;
+  for (Index f = 0; f < in.num_faces(); ++f) ntri += size_t(in.face_size(f) - 2);
+  // room for the largest the mesh gets (input + expected output) before anything is filled
+  detail::Remesher r;
+  const size_t expect = size_t(std::min(estimate, double(prm.max_faces))) + ntri;
+  r.corner.reserve(3 * expect); r.opp.reserve(3 * expect); r.hline.reserve(3 * expect); r.fpatch.reserve(expect);
+  r.P.reserve(expect / 2 + size_t(in.num_vertices()));
+  Status st = r.build(in);
+  if (!st) return st;
+  RemeshReport rep;
+  rep.input_faces = r.num_faces();
+  r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, rep);
+  r.L = L;
+  r.project = prm.project;
+  r.high2 = (4.0 / 3.0 * L) * (4.0 / 3.0 * L);
+  r.low2 = (0.8 * L) * (0.8 * L);
+  r.face_limit = 2 * std::max(prm.max_faces, ntri);
+  r.stamp.assign(r.P.capacity() + 1, 0u);
+  for (int it = 0; it < prm.iterations; ++it) {
+    if (prm.progress && !prm.progress("remesh", double(it) / prm.iterations))
+      return error(Code::cancelled, "remesh: cancelled at iteration " + std::to_string(it));
+    st = r.split_pass();
+    if (!st) return st;
+    NUC_REMESH_CHECK(r, "split");
+    r.collapse_pass();
+    NUC_REMESH_CHECK(r, "collapse");
+    r.compact();
+    NUC_REMESH_CHECK(r, "compact");
+    r.flip_pass();
+    NUC_REMESH_CHECK(r, "flip");
+    r.relax_pass();
+    NUC_REMESH_CHECK(r, "relax");
+    ++rep.iterations;
+  }
+  out.clear();
+  out.positions = r.P;
+  out.face_indices.reserve(r.corner.size());
+  out.face_offsets.reserve(size_t(r.num_faces()) + 1);
+  for (Index f = 0; f < r.num_faces(); ++f) {
+    if (r.face_dead(f)) continue;
+    out.add_face(&r.corner[3 * f], 3);
+  }
+  rep.output_faces = out.num_faces();
+  rep.output_vertices = out.num_vertices();
+  rep.splits = r.n_split; rep.collapses = r.n_collapse; rep.flips = r.n_flip;
+  if (report) *report = rep;
+  return Status::Ok();
+}
+
+#undef NUC_REMESH_CHECK
+
+MeshQuality mesh_quality(const Mesh& m, double target_L, const Mesh* reference, size_t hausdorff_samples) {
+  MeshQuality q;
+  std::vector<std::array<Index, 3>> tris;
+  m.triangulate(tris);
+  q.vertices = m.num_vertices();
+  q.faces = m.num_faces();
+  // unique undirected edges of the polygons with their face counts
+  std::vector<uint64_t> keys;
+  keys.reserve(m.face_indices.size());
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    const Index n = m.face_size(f);
+    for (Index i = 0; i < n; ++i) {
+      const uint32_t a = uint32_t(m.face_vertex(f, i)), b = uint32_t(m.face_vertex(f, (i + 1) % n));
+      keys.push_back((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<Index> valence(size_t(m.num_vertices()), 0);
+  std::vector<char> on_boundary(size_t(m.num_vertices()), 0), used(size_t(m.num_vertices()), 0);
+  std::vector<double> len;
+  len.reserve(keys.size() / 2 + 1);
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i + 1;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    const Index a = Index(keys[i] >> 32), b = Index(keys[i] & 0xffffffffu);
+    len.push_back((m.positions[a] - m.positions[b]).norm());
+    ++valence[a]; ++valence[b];
+    used[a] = used[b] = 1;
+    if (j - i == 1) on_boundary[a] = on_boundary[b] = 1;
+    i = j;
+  }
+  q.edges = Index(len.size());
+  double sum = 0;
+  for (double l : len) sum += l;
+  const double mean = len.empty() ? 0 : sum / double(len.size());
+  const double Lt = target_L > 0 ? target_L : mean;
+  q.target_edge_length = Lt;
+  if (!len.empty() && Lt > 0) {
+    double ss = 0, mn = len[0], mx = len[0];
+    size_t band = 0;
+    for (double l : len) {
+      ss += (l - mean) * (l - mean);
+      mn = std::min(mn, l); mx = std::max(mx, l);
+      if (l >= 0.8 * Lt && l <= 4.0 / 3.0 * Lt) ++band;
+    }
+    const double sd = std::sqrt(ss / double(len.size()));
+    q.edge_mean = mean / Lt; q.edge_std = sd / Lt; q.edge_cv = mean > 0 ? sd / mean : 0;
+    q.edge_min = mn / Lt; q.edge_max = mx / Lt;
+    q.in_band = double(band) / double(len.size());
+  }
+  Index interior = 0, six = 0;
+  for (Index v = 0; v < m.num_vertices(); ++v)
+    if (used[v] && !on_boundary[v]) { ++interior; if (valence[v] == 6) ++six; }
+  q.interior_vertices = interior;
+  q.valence6 = interior ? double(six) / double(interior) : 0;
+  // angles
+  const double rad = 180.0 / 3.14159265358979323846;
+  double amin = 180, amax = 0;
+  size_t below = 0, nang = 0;
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = m.positions[t[k]];
+      const Vec3 u = m.positions[t[(k + 1) % 3]] - p, w = m.positions[t[(k + 2) % 3]] - p;
+      const double ang = std::atan2(u.cross(w).norm(), u.dot(w)) * rad;
+      amin = std::min(amin, ang); amax = std::max(amax, ang);
+      if (ang < 30) ++below;
+      ++nang;
+    }
+  q.min_angle_deg = nang ? amin : 0;
+  q.max_angle_deg = nang ? amax : 0;
+  q.below_30 = nang ? double(below) / double(nang) : 0;
+  const Eigen::AlignedBox3d box = reference ? reference->bounds() : m.bounds();
+  q.bbox_diagonal = box.isEmpty() ? 0 : (box.max() - box.min()).norm();
+  if (reference && !tris.empty() && q.bbox_diagonal > 0) {
+    std::vector<std::array<Index, 3>> rtris;
+    reference->triangulate(rtris);
+    TriangleTree tm, tr;
+    tm.build(m.positions, tris);
+    tr.build(reference->positions, rtris);
+    q.hausdorff_mesh_to_ref = detail::one_sided_hausdorff(m.positions, tris, tr, hausdorff_samples, 0x51ab1eULL) / q.bbox_diagonal;
+    q.hausdorff_ref_to_mesh = detail::one_sided_hausdorff(reference->positions, rtris, tm, hausdorff_samples, 0x7e57ULL) / q.bbox_diagonal;
+  }
+  return q;
+}
+
+}  // namespace nuc

@@ -1,0 +1,1379 @@
+#include <chrono>
+namespace nuc {
+
+// [SECTION] Optimiser (paper Step 3)
+/// Stochastic local optimisation of a coverage path against the coverage Cost.
+///
+/// Per proposal: pick a waypoint, a direction in its tangent plane (perpendicular to the
+/// path, or along it) and a distance up to `step` r; move the waypoint there, put it back
+/// on the surface (closest point, normal of the surface) and keep the move only if the
+/// Cost on the optimiser's own samples decreases (or stays equal while the path gets
+/// smoother, see `smooth_ties`). Coverage is updated incrementally: a move changes the
+/// poses of the two path edges at the waypoint only, so only the samples near those
+/// are recounted (O(local), not O(N)).
+///
+/// The optimiser's model of the dense poses: each path edge (w_j, w_j+1) gets
+/// m = max(1, ceil(|edge| / h)) poses at t = k / m, k < m, plus the segment's last
+/// waypoint (the metrics' Resampling::per_edge); a pose's position is the point of the
+/// chord (not re-projected onto the surface: the chords are short after `max_edge`
+/// refinement, so the sag is far below the depth d) and its normal the normalised
+/// interpolation of the waypoint normals. Every figure the pipeline reports comes from a
+/// fresh evaluate_coverage() with other samples, not from this model.
+struct OptimiseParams {
+  /// Proposal budget: the deterministic stopping rule (same seed -> same path, bit for
+  /// bit). 0 = automatic: iterations_per_waypoint times the waypoints of the refined path.
+  size_t iterations = 0;
+  double iterations_per_waypoint = 1000;
+  /// Wall-time budget in seconds (0 = none). A time budget is not deterministic: where it
+  /// stops depends on the machine. Whichever budget is reached first ends the run.
+  double time_limit = 0;
+  /// The optimiser's own samples (area-uniform, thinned to an even spread, see
+  /// `even_samples`), drawn with `seed` (independent of any evaluation's seed): about
+  /// `samples_per_disc` per tool disc area (pi r^2) of the surface, at least
+  /// `min_samples`; `samples` > 0 fixes the number instead.
+  size_t samples = 0;
+  double samples_per_disc = 130;
+  size_t min_samples = 2000, max_samples = 400000;
+  uint64_t seed = 0x6f7074ULL;
+  /// Largest move, relative to the tool radius r (the paper: 0.1).
+  double step = 0.1;
+  /// Before optimising, split path edges longer than max_edge r (new waypoints on the
+  /// surface), so the path can bend between the skeleton's waypoints; 0 = keep them.
+  double max_edge = 0.5;
+  /// Spacing relaxation before the stochastic search (deterministic, no samples): each
+  /// waypoint moves across the path so that the nearest other parts of the path beside
+  /// it lie `relax_spacing` r away (the width of the tool's track), or halfway between
+  /// them when there is one on each side; plus Laplacian smoothing with weight
+  /// `relax_smoothing`. Rounds of it; 0 = none.
+  int relax_iterations = 0;
+  double relax_spacing = 2.0;
+  double relax_smoothing = 0.3;
+  /// Spacing of the model's dense poses relative to r; 0 = the metrics' h = min(r/10,
+  /// L/2000), but at least r/20 (a short path would otherwise get very dense poses).
+  double pose_spacing = 0;
+  /// Draw new samples every `resample_every` proposals (0 = never): the path then
+  /// cannot fit itself to one sample set (the Cost it is judged by uses other samples).
+  size_t resample_every = 5000;
+  /// Two-level evaluation: a proposal is first evaluated on `screen_samples` other
+  /// samples (cheap) and only evaluated on the full set when it does not worsen their
+  /// Cost. 0 (or >= samples) = no screening.
+  size_t screen_samples = 0;
+  /// Fraction of proposals that move a section of the path: 2w+1 consecutive waypoints
+  /// (w uniform in 1..section_max) across the path, by cos^2-weighted amounts (a bump,
+  /// not a kink), so that a whole stretch of a pass can shift.
+  double section_fraction = 0.3;
+  int section_max = 6;
+  /// Extra weight, per count above 2, of samples covered 3 or more times in the
+  /// optimiser's objective (Cost plus this penalty): steers towards Max <= 2. 0 = plain Cost.
+  int over_penalty = 2;
+  /// Fraction of proposals along the path (re-spacing waypoints) instead of across it.
+  double along_fraction = 0.2;
+  /// Fraction of proposals aimed at a sample with n != 1: the waypoint nearest to it
+  /// moves towards it (n = 0) or away from it (n >= 2).
+  double targeted_fraction = 0.5;
+  /// Accept moves that leave the Cost unchanged but lower the sum of squared turning
+  /// angles at the three waypoints they affect (straightens the path where coverage
+  /// does not care).
+  bool smooth_ties = true;
+  /// A waypoint where the path turns by more than this (degrees) is a fold-back; moves
+  /// may not create one where the input path had none, nor make a path edge cross
+  /// another (in the tangent plane; see optimise_path()).
+  double fold_angle_deg = 120;
+  /// Stage "optimise" progress: called about every `progress_every` proposals with the
+  /// fraction of the budget used; returning false cancels (Code::cancelled).
+  ProgressFn progress;
+  size_t progress_every = 20000;
+  /// Evenly spread samples: draw 4x `samples` area-uniform points and keep those at
+  /// least a spacing apart (greedy, in sampling order) until `samples` remain, so no
+  /// gap of the path can hide between clumps of samples. false = plain uniform samples.
+  bool even_samples = true;
+};
+
+/// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
+/// the path's waypoints and n(q) for a fixed set of sample points. propose() computes the
+/// Cost after moving some consecutive waypoints, re-examining only the samples near the
+/// two path edges at each moved waypoint; commit() applies it. The counts always equal a
+/// full recount of the current path (coverage_counts() over poses(); tested).
+/// Not thread-safe for mutation.
+class IncrementalCoverage {
+ public:
+  /// h: pose spacing (m). Normals of `path` must be unit (no zero normals).
+  void init(const Path& path, const Tool& tool, const std::vector<Vec3>& samples, double h);
+  /// Replaces the samples and recounts.
+  void resample(const std::vector<Vec3>& samples);
+  /// n(q) from scratch.
+  void recount();
+  /// The model's dense poses (per edge, chord points, interpolated normals).
+  DensePoses poses() const;
+  /// The objective: sum over the samples of |n - 1| plus over_penalty (n - 2) where n > 2
+  /// (see set_over_penalty; with 0, dev / N is the Cost).
+  long long dev() const { return dev_; }
+  size_t num_samples() const { return N_; }
+  /// Cost = mean |n - 1| over the samples (from the histogram, without any penalty).
+  double cost() const;
+  /// Extra weight per count above 2 in dev() (steers away from Max > 2); recounts.
+  void set_over_penalty(int penalty) { over_penalty_ = penalty; recount(); }
+  /// Samples per count value.
+  const std::vector<size_t>& histogram() const { return hist_; }
+  Index size() const { return Index(pos_.size()); }
+  const Vec3& position(Index j) const { return pos_[j]; }
+  const Vec3& normal(Index j) const { return nrm_[j]; }
+  Index seg_first(Index j) const { return seg_first_[j]; }
+  Index seg_last(Index j) const { return seg_last_[j]; }
+  /// Counts in the sample index's sorted order; sample_point(k) is that sample and
+  /// sample_order()[k] its index in the samples given to init().
+  const std::vector<int>& counts_sorted() const { return n_; }
+  Vec3 sample_point(Index k) const { return grid_.point(k); }
+  const std::vector<Index>& sample_order() const { return grid_.order(); }
+  /// dev() after moving waypoint j to (p, n); the state is unchanged until commit().
+  long long propose(Index j, const Vec3& p, const Vec3& n) { return propose_range(j, 1, &p, &n); }
+  /// dev() after moving waypoints j0 .. j0+count-1 (all in one segment) to p[i], n[i].
+  long long propose_range(Index j0, Index count, const Vec3* p, const Vec3* n);
+  /// The sample changes of the last proposal: (sorted index, new count).
+  const std::vector<std::pair<Index, int>>& proposal_changes() const { return changed_; }
+  /// Applies the last proposal (no-op if there is none pending).
+  void commit();
+  /// `like` with this model's waypoint positions and normals.
+  Path path(const Path& like) const;
+  /// Samples examined by all proposals so far (a work measure).
+  size_t samples_tested() const { return tests_; }
+
+ private:
+  int dev_of(int n) const { return n == 0 ? 1 : n - 1 + (n > 2 ? over_penalty_ * (n - 2) : 0); }
+  static void add_hist(std::vector<size_t>& h, int v, int s);
+  Index slot_size(const Vec3& a, const Vec3* b) const;
+  static void slot_pose(Index k, Index m, const Vec3& a, const Vec3& an, const Vec3* b, const Vec3* bn, Vec3& p, Vec3& n);
+  long long scan(Index no, Index nn, double r2, double d);
+  static int popcount64(uint64_t x);
+
+  Tool tool_;
+  double h_ = 0, R_ = 0;
+  std::vector<Vec3> pos_, nrm_;
+  std::vector<Index> seg_first_, seg_last_, offsets_;
+  PointGrid grid_;
+  size_t N_ = 0;
+  std::vector<int> n_;
+  std::vector<size_t> hist_;
+  long long dev_ = 0, pdev_ = 0;
+  int over_penalty_ = 0;
+  std::vector<uint32_t> stamp_;
+  bool pending_ = false;
+  Index pj_ = kNone, pcount_ = 0;
+  std::vector<Vec3> pp_, pn_;
+  uint32_t stamp_id_ = 0;
+  std::vector<Index> slot_, chunk_;
+  std::vector<double> masks_, gx_, gy_, gz_, gm_;
+  std::vector<double> old_, new_, cx_, cy_, cz_;
+  std::vector<Index> cand_;
+  bool has_before_ = false, has_after_ = false;
+  Vec3 before_p_, before_n_, after_p_, after_n_;
+  std::vector<std::pair<Index, int>> changed_;
+  std::vector<Vec3> poly_;
+  double shift_ = 0;
+  size_t tests_ = 0;
+};
+
+/// One point of the Cost-against-time history.
+struct OptimiseTrace {
+  size_t proposals = 0;
+  double seconds = 0;
+  double cost = 0;  ///< on the optimiser's samples
+};
+
+struct OptimiseReport {
+  size_t proposals = 0, accepted = 0;
+  size_t rejected_fold = 0;       ///< improving moves rejected for a fold-back or crossing
+  double seconds = 0;
+  double cost_before = 0, cost_after = 0;  ///< on the optimiser's samples (its model)
+  Index waypoints_before = 0, waypoints_after = 0;
+  bool stopped_by_time = false;
+  size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
+  size_t screened = 0;              ///< proposals that passed the coarse screen
+  std::vector<OptimiseTrace> trace;  ///< about 50 points over the run
+};
+
+/// Optimises `in` on `surface` for `tool`, writing the result to `out` (in is not
+/// modified; out may not alias in). Waypoint normals of the result are the surface's.
+///
+/// Fold-backs and crossings: the turning angle at waypoint i is the angle between
+/// w_i - w_i-1 and w_i+1 - w_i. A move is rejected if it makes the angle at any waypoint
+/// exceed max(fold_angle_deg, that waypoint's angle in the refined input), or if one of
+/// its two edges then crosses another path edge near it (projected on the tangent plane
+/// of the moved waypoint) where it did not before. So the skeleton's own sharp corners
+/// (its leaves) may stay, but no new ones and no new self-crossings appear.
+///
+/// Errors: Code::invalid_argument (bad tool or parameters, a path unusable for
+/// evaluate_coverage), Code::cancelled (progress returned false; out is then the path
+/// as optimised so far, still valid).
+Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& params, Path& out,
+                     OptimiseReport* report = nullptr);
+
+/// Splits every path edge longer than max_length into equal parts, the new waypoints
+/// put on the surface (closest point, surface normal; facet/corner = kNone).
+Path refine_path(const Surface& surface, const Path& path, double max_length);
+
+/// The spacing relaxation of optimise_path() on its own (see OptimiseParams).
+Path relax_path_spacing(const Surface& surface, const Path& path, const Tool& tool, int iterations, double spacing,
+                        double smoothing);
+
+/// Area-uniform samples thinned to an even spread (see OptimiseParams::even_samples).
+void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out);
+
+
+// [SECTION] Plan: the whole pipeline in one call
+/// Automatic choice of the remeshing edge length L (PlanParams::edge_length = 0).
+///
+/// The search, in two steps:
+///  1. Bracketing on the skeleton's own coverage: for L = rho r, the skeleton's uncovered
+///     rate U(rho) grows and its overlap rate O(rho) shrinks with rho (coarser mesh, fewer
+///     and wider-spaced path lines), so g(rho) = U - O is monotone. Bisection on
+///     [min_rel, max_rel] finds the crossing rho* where U = O (the paper's rule of thumb,
+///     Sec. IV Step 1), each step a skeleton and an evaluation with `samples` points.
+///  2. Refinement by the optimiser: the meshes at rho*, and the next `finer` distinct
+///     meshes below it (the optimiser removes overlap more easily than it closes gaps),
+///     each get a short optimisation of `trial_fraction` of the iteration budget; the one
+///     with the lowest Cost on the optimiser's samples wins and is optimised further.
+struct ResolutionParams {
+  double min_rel = 2.5, max_rel = 12;  ///< bracket of L / r
+  int bisection_steps = 9;
+  size_t samples = 5000;               ///< for the skeleton evaluations of step 1
+  int finer = 1;                       ///< candidate meshes finer than the crossing
+  double rel_step = 0.92;              ///< factor between candidate edge lengths
+  double trial_fraction = 0.15;        ///< of the optimiser's budget, per candidate
+};
+
+/// One edge length tried by the search.
+struct ResolutionTrial {
+  double edge_length = 0;   ///< L (m)
+  Index faces = 0;          ///< of the mesh at L
+  double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
+  double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
+};
+
+struct PlanParams {
+  Tool tool;
+  /// Remeshing edge length L in metres (mesh units); 0 = automatic (see ResolutionParams).
+  double edge_length = 0;
+  ResolutionParams resolution;
+  SkeletonStrategy strategy = SkeletonStrategy::aligned;
+  Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
+  OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
+  /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
+  /// resolution search's samples and the final evaluation's samples, each through its own
+  /// derived seed, so they are independent of each other. Same seed -> same result.
+  uint64_t seed = 1;
+  size_t eval_samples = 100000;   ///< N of the final, fresh evaluation
+  /// Remeshing of mesh surfaces (MeshSurface); its target edge length is set by the plan.
+  RemeshParams remesh;
+  /// Edge of the fine mesh of the target surface in PlanResult::surface_mesh, relative to
+  /// r (analytic surfaces; a MeshSurface gives its own mesh).
+  double surface_mesh_rel = 0.5;
+  /// Progress: stages "resolution", "remesh", "skeleton", "optimise", "evaluate" with a
+  /// fraction in [0, 1]; returning false cancels (Code::cancelled).
+  ProgressFn progress;
+};
+
+/// Wall-clock seconds per stage (the paper's Table I: remeshing, subdivision, skeleton,
+/// optimisation), plus the resolution search and the final evaluation.
+struct PlanTimings {
+  double resolution = 0, remesh = 0, subdivide = 0, skeleton = 0, optimise = 0, evaluate = 0, total = 0;
+};
+
+struct PlanResult {
+  Path path;                 ///< the optimised path (surface normals)
+  Path skeleton;             ///< the coverage skeleton before optimisation
+  Mesh mesh;                 ///< the remeshed surface the skeleton was built on
+  Mesh surface_mesh;         ///< a fine mesh of the target surface (for pictures)
+  EvalResult eval;           ///< fresh evaluation of `path` (N = eval_samples, eval_seed)
+  EvalResult skeleton_eval;  ///< the same evaluation of `skeleton`
+  double edge_length = 0;    ///< the L used (m)
+  std::vector<ResolutionTrial> resolution;  ///< the search's trials (empty for a fixed L)
+  SkeletonInfo skeleton_info;
+  OptimiseReport optimise;
+  PlanTimings timings;
+  uint64_t optimise_seed = 0, eval_seed = 0;  ///< the derived seeds used
+};
+
+/// surface -> mesh at edge L (Surface::tessellate for analytic surfaces; remesh() of the
+/// mesh for a MeshSurface) -> coverage skeleton (waypoints projected on the surface) ->
+/// optimise_path() -> evaluate_coverage() with eval_samples fresh samples.
+/// Deterministic for a given seed when the optimiser runs on its iteration budget (the
+/// default); a time budget (optimise.time_limit) is not.
+/// Errors: Code::invalid_argument (parameters), the stages' own errors (named), and
+/// Code::cancelled from the progress callback.
+Status plan_path(const Surface& surface, const PlanParams& params, PlanResult& result);
+
+/// The seeds plan_path() derives from PlanParams::seed (exposed for tests and tools).
+uint64_t plan_optimise_seed(uint64_t seed);
+uint64_t plan_eval_seed(uint64_t seed);
+uint64_t plan_search_seed(uint64_t seed);
+
+}  // namespace nuc
+//@@IMPLEMENTATION
+namespace nuc {
+
+Path refine_path(const Surface& surface, const Path& p, double max_length) {
+  Path out;
+  out.waypoints.reserve(p.waypoints.size());
+  for (Index s = 0; s < p.num_segments(); ++s) {
+    const Index a = p.segment_offsets[s], b = p.segment_offsets[s + 1];
+    for (Index j = a; j < b; ++j) {
+      out.waypoints.push_back(p.waypoints[j]);
+      if (j + 1 >= b || !(max_length > 0)) continue;
+      const Vec3 pa = p.waypoints[j].position, pb = p.waypoints[j + 1].position;
+      const double len = (pb - pa).norm();
+      const int m = int(std::min(1e6, std::ceil(len / max_length)));
+      for (int k = 1; k < m; ++k) {
+        const SurfacePoint sp = surface.closest_point(pa + (pb - pa) * (double(k) / m));
+        Waypoint w;
+        w.position = sp.position;
+        w.normal = sp.normal;
+        out.waypoints.push_back(w);
+      }
+    }
+    out.end_segment();
+  }
+  return out;
+}
+
+void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out) {
+  out.clear();
+  if (n == 0) return;
+  std::vector<SurfacePoint> raw;
+  surface.sample(4 * n, seed, raw);
+  std::vector<Vec3> pts(raw.size());
+  for (size_t i = 0; i < raw.size(); ++i) pts[i] = raw[i].position;
+  // spacing a bit under that of n points packed on the area, so the greedy pass keeps n
+  double spacing = 0.75 * std::sqrt(surface.area() / double(n));
+  Eigen::AlignedBox3d box;
+  box.setEmpty();
+  for (const Vec3& q : pts) box.extend(q);
+  const Vec3 ext = box.max() - box.min();
+  std::vector<Index> head, next;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    out.clear();
+    // greedy thinning in sampling order; accepted points in per-cell linked lists
+    double cell = spacing;
+    for (;;) {
+      double total = 1;
+      for (int k = 0; k < 3; ++k) total *= std::floor(ext[k] / cell) + 1;
+      if (total <= 8.0 * double(pts.size()) + 1e5) break;
+      cell *= 1.25;
+    }
+    int dims[3];
+    for (int k = 0; k < 3; ++k) dims[k] = int(std::floor(ext[k] / cell)) + 1;
+    head.assign(size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]), kNone);
+    next.clear();
+    const double s2 = spacing * spacing;
+    const int reach = int(std::ceil(spacing / cell));
+    for (size_t i = 0; i < pts.size() && out.size() < n; ++i) {
+      int c[3];
+      for (int k = 0; k < 3; ++k) c[k] = std::min(dims[k] - 1, std::max(0, int((pts[i][k] - box.min()[k]) / cell)));
+      bool ok = true;
+      for (int z = std::max(0, c[2] - reach); ok && z <= std::min(dims[2] - 1, c[2] + reach); ++z)
+        for (int y = std::max(0, c[1] - reach); ok && y <= std::min(dims[1] - 1, c[1] + reach); ++y)
+          for (int x = std::max(0, c[0] - reach); ok && x <= std::min(dims[0] - 1, c[0] + reach); ++x)
+            for (Index o = head[(size_t(z) * dims[1] + y) * dims[0] + x]; o != kNone; o = next[size_t(o)])
+              if ((out[size_t(o)] - pts[i]).squaredNorm() < s2) { ok = false; break; }
+      if (!ok) continue;
+      const size_t ci = (size_t(c[2]) * dims[1] + c[1]) * dims[0] + c[0];
+      next.push_back(head[ci]);
+      head[ci] = Index(out.size());
+      out.push_back(pts[i]);
+    }
+    if (out.size() >= n) return;
+    spacing *= 0.85;  // too strict for this surface: loosen and redo
+  }
+  // fall back to the plain samples
+  out.assign(pts.begin(), pts.begin() + std::min(pts.size(), n));
+}
+
+namespace detail {
+
+inline uint64_t mix_seed(uint64_t seed, uint64_t salt) {
+  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (salt + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// Incremental coverage of a path in the optimiser's model (see OptimiseParams). The
+// state is the path (positions, normals per waypoint) and n(q) per sample; poses are
+// recomputed from the waypoints when needed, never stored.
+
+}  // namespace detail
+
+// ---- IncrementalCoverage ------------------------------------------------------------
+
+void IncrementalCoverage::init(const Path& path, const Tool& tool, const std::vector<Vec3>& samples, double h) {
+  tool_ = tool;
+  h_ = h;
+  R_ = std::sqrt(tool.radius * tool.radius + tool.depth * tool.depth);
+  pos_.resize(path.waypoints.size());
+  nrm_.resize(path.waypoints.size());
+  for (size_t i = 0; i < pos_.size(); ++i) {
+    pos_[i] = path.waypoints[i].position;
+    nrm_[i] = path.waypoints[i].normal;
+  }
+  seg_first_.resize(pos_.size());
+  seg_last_.resize(pos_.size());
+  offsets_ = path.segment_offsets;
+  for (Index s = 0; s + 1 < Index(offsets_.size()); ++s)
+    for (Index j = offsets_[s]; j < offsets_[s + 1]; ++j) {
+      seg_first_[j] = offsets_[s];
+      seg_last_[j] = offsets_[s + 1] - 1;
+    }
+  grid_.build(samples, R_ / 2);
+  N_ = samples.size();
+  stamp_.assign(N_, 0);
+  slot_.assign(N_, 0);
+  recount();
+}
+
+void IncrementalCoverage::resample(const std::vector<Vec3>& samples) {
+  grid_.build(samples, R_ / 2);
+  N_ = samples.size();
+  stamp_.assign(N_, 0);
+  slot_.assign(N_, 0);
+  stamp_id_ = 0;
+  pending_ = false;
+  recount();
+}
+
+void IncrementalCoverage::recount() {
+  DensePoses d = poses();
+  std::vector<Vec3> q(grid_.size());
+  for (size_t k = 0; k < grid_.size(); ++k) q[k] = grid_.point(Index(k));
+  std::vector<int> c;
+  coverage_counts(d, tool_, q, c);
+  n_ = c;  // in grid (sorted) order, as q is
+  hist_.assign(1, 0);
+  dev_ = 0;
+  for (int v : n_) add_hist(hist_, v, +1), dev_ += dev_of(v);
+}
+
+DensePoses IncrementalCoverage::poses() const {
+  DensePoses d;
+  d.spacing = h_;
+  for (Index s = 0; s + 1 < Index(offsets_.size()); ++s) {
+    for (Index j = offsets_[s]; j < offsets_[s + 1]; ++j) {
+      const Index m = slot_size(pos_[j], j < seg_last_[j] ? &pos_[j + 1] : nullptr);
+      for (Index k = 0; k < m; ++k) {
+        Vec3 p, n;
+        slot_pose(k, m, pos_[j], nrm_[j], j < seg_last_[j] ? &pos_[j + 1] : nullptr,
+                  j < seg_last_[j] ? &nrm_[j + 1] : nullptr, p, n);
+        d.position.push_back(p);
+        d.normal.push_back(n);
+        d.edge.push_back(j);
+      }
+    }
+    d.segment_offsets.push_back(d.size());
+  }
+  compute_tangents(d);
+  return d;
+}
+
+long long IncrementalCoverage::propose_range(Index j0, Index count, const Vec3* p, const Vec3* n) {
+  pj_ = j0;
+  pcount_ = count;
+  pp_.assign(p, p + count);
+  pn_.assign(n, n + count);
+  changed_.clear();
+  const Index j1 = j0 + count - 1;
+  const Index first = seg_first_[j0], last = seg_last_[j0];
+  const Index lo = std::max(first, j0 - 1), hi = j1;
+  auto P = [&](bool fresh, Index i) -> const Vec3& { return (fresh && i >= j0 && i <= j1) ? pp_[i - j0] : pos_[i]; };
+  auto Nn = [&](bool fresh, Index i) -> const Vec3& { return (fresh && i >= j0 && i <= j1) ? pn_[i - j0] : nrm_[i]; };
+  // old and new block poses (slots lo..hi)
+  auto fill = [&](bool fresh, std::vector<double>& B) {
+    B.clear();
+    for (Index i = lo; i <= hi; ++i) {
+      const Vec3& a = P(fresh, i);
+      const Vec3& an = Nn(fresh, i);
+      const Vec3* b = i < last ? &P(fresh, i + 1) : nullptr;
+      const Vec3* bn = i < last ? &Nn(fresh, i + 1) : nullptr;
+      const Index m = slot_size(a, b);
+      for (Index k = 0; k < m; ++k) {
+        Vec3 q, qn;
+        slot_pose(k, m, a, an, b, bn, q, qn);
+        B.push_back(q.x()); B.push_back(q.y()); B.push_back(q.z());
+        B.push_back(qn.x()); B.push_back(qn.y()); B.push_back(qn.z());
+      }
+    }
+  };
+  fill(false, old_);
+  fill(true, new_);
+  const Index no = Index(old_.size() / 6), nn = Index(new_.size() / 6);
+  // context: the pose before the block (last of slot lo-1) and after it (first of hi+1)
+  has_before_ = lo > first;
+  has_after_ = hi < last;
+  if (has_before_) {
+    const Index i = lo - 1;
+    const Index m = slot_size(pos_[i], &pos_[i + 1]);
+    slot_pose(m - 1, m, pos_[i], nrm_[i], &pos_[i + 1], &nrm_[i + 1], before_p_, before_n_);
+  }
+  if (has_after_) { after_p_ = pos_[hi + 1]; after_n_ = nrm_[hi + 1]; }
+  // the block's old polyline and the largest displacement: every old or new pose lies
+  // within `shift` of it, so samples farther than R + shift cannot change (culled in scan)
+  poly_.clear();
+  for (Index i = lo; i <= std::min(last, hi + 1); ++i) poly_.push_back(pos_[i]);
+  shift_ = 0;
+  for (Index i = 0; i < count; ++i) shift_ = std::max(shift_, (pp_[size_t(i)] - pos_[j0 + i]).norm());
+  const double r2 = tool_.radius * tool_.radius, d = tool_.depth;
+  pdev_ = dev_ + scan(no, nn, r2, d);
+  pending_ = true;
+  return pdev_;
+}
+
+long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
+  constexpr Index kBits = 52;  // bits per mask word (exact as a double)
+  const Index wo = (no + kBits - 1) / kBits, wn = (nn + kBits - 1) / kBits, wt = wo + wn;
+  ++stamp_id_;
+  if (stamp_id_ == 0) { std::fill(stamp_.begin(), stamp_.end(), 0u); stamp_id_ = 1; }
+  cand_.clear();
+  cx_.clear(); cy_.clear(); cz_.clear();
+  masks_.clear();
+  const double *X = grid_.x(), *Y = grid_.y(), *Z = grid_.z();
+  const Vec3 ext(R_, R_, R_);
+  // chunk q: old and new poses [q kBits, (q+1) kBits), one box query for both
+  const Index chunks = std::max(wo, wn);
+  for (Index q = 0; q < chunks; ++q) {
+    Vec3 lo3 = Vec3::Constant(std::numeric_limits<double>::infinity()), hi3 = -lo3;
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<double>& B = side == 0 ? old_ : new_;
+      const Index count = side == 0 ? no : nn;
+      for (Index m = q * kBits; m < std::min(count, (q + 1) * kBits); ++m) {
+        const Vec3 v(B[6 * m], B[6 * m + 1], B[6 * m + 2]);
+        lo3 = lo3.cwiseMin(v);
+        hi3 = hi3.cwiseMax(v);
+      }
+    }
+    chunk_.clear();
+    if (chunks == 1) {
+      // one query: every sample appears once, no de-duplication needed
+      grid_.for_each_range(lo3 - ext, hi3 + ext, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {
+          chunk_.push_back(Index(cand_.size()));
+          cand_.push_back(k);
+          cx_.push_back(X[k]); cy_.push_back(Y[k]); cz_.push_back(Z[k]);
+        }
+      });
+      // cull the box's corners: samples farther than R + shift from the old polyline
+      if (poly_.size() >= 2 && poly_.size() <= 5) {
+        const double lim = (R_ + shift_) * (R_ + shift_);
+        size_t o = 0;
+        for (size_t c = 0; c < cand_.size(); ++c) {
+          const Vec3 q(cx_[c], cy_[c], cz_[c]);
+          double best = std::numeric_limits<double>::infinity();
+          for (size_t e = 0; e + 1 < poly_.size(); ++e) {
+            const Vec3 ab = poly_[e + 1] - poly_[e], aq = q - poly_[e];
+            const double l2 = ab.squaredNorm();
+            const double t = l2 > 0 ? std::min(1.0, std::max(0.0, aq.dot(ab) / l2)) : 0.0;
+            best = std::min(best, (aq - t * ab).squaredNorm());
+          }
+          if (best > lim) continue;
+          cand_[o] = cand_[c]; cx_[o] = cx_[c]; cy_[o] = cy_[c]; cz_[o] = cz_[c]; chunk_[o] = Index(o);
+          ++o;
+        }
+        cand_.resize(o); cx_.resize(o); cy_.resize(o); cz_.resize(o); chunk_.resize(o);
+      }
+      masks_.assign(cand_.size() * size_t(wt), 0.0);
+    } else {
+      grid_.for_each_range(lo3 - ext, hi3 + ext, [&](Index k0, Index k1) {
+        for (Index k = k0; k < k1; ++k) {
+          if (stamp_[k] != stamp_id_) {
+            stamp_[k] = stamp_id_;
+            slot_[k] = Index(cand_.size());
+            cand_.push_back(k);
+            cx_.push_back(X[k]); cy_.push_back(Y[k]); cz_.push_back(Z[k]);
+          }
+          chunk_.push_back(slot_[k]);
+        }
+      });
+      masks_.resize(cand_.size() * size_t(wt), 0.0);
+    }
+    const size_t nc = chunk_.size();
+    tests_ += nc;
+    gx_.resize(nc); gy_.resize(nc); gz_.resize(nc); gm_.resize(nc);
+    for (size_t c = 0; c < nc; ++c) {
+      const Index sl = chunk_[c];
+      gx_[c] = cx_[sl]; gy_[c] = cy_[sl]; gz_[c] = cz_[sl];
+    }
+    const double* __restrict QX = gx_.data();
+    const double* __restrict QY = gy_.data();
+    const double* __restrict QZ = gz_.data();
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<double>& B = side == 0 ? old_ : new_;
+      const Index count = side == 0 ? no : nn;
+      const Index m0 = q * kBits, m1 = std::min(count, (q + 1) * kBits);
+      if (m0 >= m1) continue;
+      double* __restrict M = gm_.data();
+      std::fill(gm_.begin(), gm_.end(), 0.0);
+      double bit = 1;
+      for (Index m = m0; m < m1; ++m, bit *= 2) {
+        const double px = B[6 * m], py = B[6 * m + 1], pz = B[6 * m + 2];
+        const double nx = B[6 * m + 3], ny = B[6 * m + 4], nz = B[6 * m + 5];
+        // The mask is accumulated as a double (sums of distinct powers of two below
+        // 2^53 are exact): compilers vectorise double selects on any SIMD level.
+        for (size_t c = 0; c < nc; ++c) {
+          const double wx = QX[c] - px, wy = QY[c] - py, wz = QZ[c] - pz;
+          const double hh = wx * nx + wy * ny + wz * nz;
+          const double lat = wx * wx + wy * wy + wz * wz - hh * hh;
+          const double a = std::abs(hh) <= d ? bit : 0.0;
+          M[c] += lat <= r2 ? a : 0.0;
+        }
+      }
+      const size_t woff = size_t(side == 0 ? q : wo + q);
+      for (size_t c = 0; c < nc; ++c) masks_[size_t(chunk_[c]) * size_t(wt) + woff] = M[c];
+    }
+  }
+  long long ddev = 0;
+  for (size_t c = 0; c < cand_.size(); ++c) {
+    const double* M = &masks_[c * size_t(wt)];
+    if (no == nn) {
+      bool same = true;
+      for (Index w = 0; w < wo && same; ++w) same = M[w] == M[wo + w];
+      if (same) continue;  // the same poses cover it: no run can change
+    }
+    const Vec3 q(cx_[c], cy_[c], cz_[c]);
+    const uint64_t cb = has_before_ && covers(tool_, before_p_, before_n_, q) ? 1 : 0;
+    const bool ca = has_after_ && covers(tool_, after_p_, after_n_, q);
+    auto runs = [&](const double* W, Index words, Index len) {
+      int n = 0;
+      uint64_t carry = cb;
+      for (Index w = 0; w < words; ++w) {
+        const uint64_t x = uint64_t(W[w]);
+        n += popcount64(x & ~((x << 1) | carry));
+        carry = (x >> (kBits - 1)) & 1;
+      }
+      const Index lw = (len - 1) / kBits, lb = (len - 1) % kBits;
+      if (ca && !((uint64_t(W[lw]) >> lb) & 1)) ++n;
+      return n;
+    };
+    const int delta = runs(M + wo, wn, nn) - runs(M, wo, no);
+    if (delta == 0) continue;
+    const Index k = cand_[c];
+    const int ncount = n_[k] + delta;
+    ddev += dev_of(ncount) - dev_of(n_[k]);
+    changed_.push_back({k, ncount});
+  }
+  return ddev;
+}
+
+int IncrementalCoverage::popcount64(uint64_t x) {
+  x = x - ((x >> 1) & 0x5555555555555555ULL);
+  x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+  return int((x * 0x0101010101010101ULL) >> 56);
+}
+
+void IncrementalCoverage::commit() {
+  if (!pending_) return;
+  pending_ = false;
+  for (Index i = 0; i < pcount_; ++i) {
+    pos_[pj_ + i] = pp_[i];
+    nrm_[pj_ + i] = pn_[i];
+  }
+  for (const auto& [k, nc] : changed_) {
+    add_hist(hist_, n_[k], -1);
+    add_hist(hist_, nc, +1);
+    n_[k] = nc;
+  }
+  while (hist_.size() > 1 && hist_.back() == 0) hist_.pop_back();
+  dev_ = pdev_;
+}
+
+double IncrementalCoverage::cost() const {
+  if (N_ == 0) return 0;
+  double dev = 0;
+  for (size_t c = 0; c < hist_.size(); ++c) dev += double(hist_[c]) * (c == 0 ? 1.0 : double(c) - 1.0);
+  return dev / double(N_);
+}
+
+Path IncrementalCoverage::path(const Path& like) const {
+  Path out = like;
+  for (Index i = 0; i < Index(pos_.size()); ++i) {
+    out.waypoints[i].position = pos_[i];
+    out.waypoints[i].normal = nrm_[i];
+  }
+  return out;
+}
+
+void IncrementalCoverage::add_hist(std::vector<size_t>& h, int v, int s) {
+  if (size_t(v) >= h.size()) h.resize(size_t(v) + 1, 0);
+  h[size_t(v)] += size_t(s);  // wraps correctly for s = -1 on a positive count
+}
+
+Index IncrementalCoverage::slot_size(const Vec3& a, const Vec3* b) const {
+  if (!b) return 1;
+  return Index(std::max(1.0, std::ceil((*b - a).norm() / h_)));
+}
+
+void IncrementalCoverage::slot_pose(Index k, Index m, const Vec3& a, const Vec3& an, const Vec3* b, const Vec3* bn, Vec3& p,
+                      Vec3& n) {
+  if (!b) { p = a; n = an; return; }
+  const double t = double(k) / m;
+  p = (1 - t) * a + t * *b;
+  const Vec3 v = (1 - t) * an + t * *bn;
+  const double len = v.norm();
+  n = len > 1e-9 ? Vec3(v / len) : an;
+}
+
+namespace detail {
+
+// Buckets of waypoints in a dense 3-D grid (cell `cell`), updated as waypoints move.
+class WaypointBuckets {
+ public:
+  void build(const std::vector<Vec3>& pts, const Eigen::AlignedBox3d& bounds, double cell) {
+    origin_ = bounds.min();
+    const Vec3 ext = bounds.max() - bounds.min();
+    cell_ = cell;
+    for (;;) {
+      double total = 1;
+      for (int k = 0; k < 3; ++k) total *= std::floor(ext[k] / cell_) + 1;
+      if (total <= 4e6) break;
+      cell_ *= 1.25;
+    }
+    for (int k = 0; k < 3; ++k) dims_[k] = int(std::floor(ext[k] / cell_)) + 1;
+    cells_.assign(size_t(dims_[0]) * dims_[1] * dims_[2], {});
+    where_.assign(pts.size(), 0);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      where_[i] = cell_index(pts[i]);
+      cells_[where_[i]].push_back(Index(i));
+    }
+  }
+  void move(Index i, const Vec3& p) {
+    const size_t c = cell_index(p);
+    if (c == where_[size_t(i)]) return;
+    auto& v = cells_[where_[size_t(i)]];
+    v.erase(std::find(v.begin(), v.end(), i));
+    cells_[c].push_back(i);
+    where_[size_t(i)] = c;
+  }
+  template <class F>
+  void for_each_near(const Vec3& p, double radius, F&& f) const {
+    int c0[3], c1[3];
+    for (int k = 0; k < 3; ++k) {
+      c0[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - radius - origin_[k]) / cell_))));
+      c1[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] + radius - origin_[k]) / cell_))));
+    }
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x)
+          for (Index i : cells_[(size_t(z) * dims_[1] + y) * dims_[0] + x]) f(i);
+  }
+
+ private:
+  size_t cell_index(const Vec3& p) const {
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - origin_[k]) / cell_))));
+    return (size_t(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0];
+  }
+  Vec3 origin_ = Vec3::Zero();
+  double cell_ = 1;
+  int dims_[3] = {1, 1, 1};
+  std::vector<std::vector<Index>> cells_;
+  std::vector<size_t> where_;
+};
+
+// Turning angle at waypoint i of a polyline (0 at segment ends).
+inline double turn_at(const Vec3* prev, const Vec3& cur, const Vec3* next) {
+  if (!prev || !next) return 0;
+  const Vec3 a = cur - *prev, b = *next - cur;
+  const double la = a.norm(), lb = b.norm();
+  if (!(la > 0) || !(lb > 0)) return 0;
+  return std::acos(std::max(-1.0, std::min(1.0, a.dot(b) / (la * lb))));
+}
+
+// 2-D segment intersection (proper or touching) of p0p1 and q0q1.
+inline bool segments_cross_2d(const Vec2& p0, const Vec2& p1, const Vec2& q0, const Vec2& q1) {
+  auto orient = [](const Vec2& a, const Vec2& b, const Vec2& c) {
+    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  };
+  const double d1 = orient(q0, q1, p0), d2 = orient(q0, q1, p1), d3 = orient(p0, p1, q0), d4 = orient(p0, p1, q1);
+  return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+}  // namespace detail
+
+Path relax_path_spacing(const Surface& surface, const Path& in, const Tool& tool, int iterations, double spacing,
+                        double smoothing) {
+  Path path = in;
+  const Index W = path.size();
+  if (W < 3 || iterations <= 0) return path;
+  const double r = tool.radius, target = spacing * r;
+  const double reach = 1.5 * target;     // neighbours farther than this do not count
+  const double exclude = 1.3 * target;   // path parts nearer along the path are "the same part"
+  const double max_move = 0.1 * r;       // per round
+  std::vector<Index> seg(static_cast<size_t>(W));
+  for (Index s = 0; s < path.num_segments(); ++s)
+    for (Index i = path.segment_offsets[s]; i < path.segment_offsets[s + 1]; ++i) seg[i] = s;
+  std::vector<double> arc(static_cast<size_t>(W), 0.0);
+  std::vector<Vec3> P(static_cast<size_t>(W)), N(static_cast<size_t>(W)), next(static_cast<size_t>(W));
+  Eigen::AlignedBox3d bounds;
+  bounds.setEmpty();
+  for (Index i = 0; i < W; ++i) bounds.extend(path.waypoints[i].position);
+  bounds.min() -= Vec3::Constant(2 * reach);
+  bounds.max() += Vec3::Constant(2 * reach);
+  for (int it = 0; it < iterations; ++it) {
+    for (Index i = 0; i < W; ++i) {
+      P[i] = path.waypoints[i].position;
+      N[i] = path.waypoints[i].normal;
+      arc[i] = (i > 0 && seg[i] == seg[i - 1]) ? arc[i - 1] + (P[i] - P[i - 1]).norm() : 0.0;
+    }
+    detail::WaypointBuckets buckets;
+    buckets.build(P, bounds, reach);
+    for (Index i = 0; i < W; ++i) {
+      next[i] = P[i];
+      const bool end = i == 0 || i + 1 == W || seg[i - 1] != seg[i] || seg[i + 1] != seg[i];
+      if (end) continue;
+      Vec3 t = P[i + 1] - P[i - 1];
+      t -= t.dot(N[i]) * N[i];
+      if (!(t.norm() > 0)) continue;
+      t.normalize();
+      const Vec3 side = N[i].cross(t);
+      double left = std::numeric_limits<double>::infinity(), right = left;
+      buckets.for_each_near(P[i], reach, [&](Index k) {
+        if (seg[k] == seg[i] && std::abs(arc[k] - arc[i]) <= exclude) return;
+        if (N[k].dot(N[i]) < 0.3) return;  // another sheet of the surface
+        for (Index e = k - 1; e <= k; ++e) {
+          if (e < 0 || e + 1 >= W || seg[e] != seg[e + 1]) continue;
+          if (seg[e] == seg[i] && (std::abs(arc[e] - arc[i]) <= exclude || std::abs(arc[e + 1] - arc[i]) <= exclude)) continue;
+          const Vec3 a = P[e], b = P[e + 1];
+          const Vec3 ab = b - a;
+          const double l2 = ab.squaredNorm();
+          const double u = l2 > 0 ? std::max(0.0, std::min(1.0, (P[i] - a).dot(ab) / l2)) : 0.0;
+          const Vec3 v = a + u * ab - P[i];
+          const double lat = v.dot(side), lon = v.dot(t);
+          if (std::abs(lon) > 0.5 * std::abs(lat)) continue;  // not beside this waypoint
+          if (v.norm() > reach) continue;
+          if (lat > 0) left = std::min(left, lat);
+          else right = std::min(right, -lat);
+        }
+      });
+      double move = 0;
+      const bool hl = std::isfinite(left), hr = std::isfinite(right);
+      if (hl && hr) move = 0.5 * (left - right);
+      else if (hl) move = left - target;
+      else if (hr) move = target - right;
+      move = std::max(-max_move, std::min(max_move, 0.5 * move));
+      Vec3 q = P[i] + move * side;
+      // Laplacian smoothing (pulls towards the neighbours' midpoint)
+      q += smoothing * (0.5 * (P[i - 1] + P[i + 1]) - P[i]);
+      next[i] = q;
+    }
+    for (Index i = 0; i < W; ++i) {
+      if (next[i] == P[i]) continue;
+      const SurfacePoint sp = surface.closest_point(next[i]);
+      path.waypoints[i].position = sp.position;
+      path.waypoints[i].normal = sp.normal;
+    }
+  }
+  return path;
+}
+
+Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& prm, Path& out,
+                     OptimiseReport* report) {
+  auto t_start = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(); };
+  if (!(tool.radius > 0) || !std::isfinite(tool.radius) || !(tool.depth > 0) || !std::isfinite(tool.depth))
+    return error(Code::invalid_argument, "optimise: tool radius r and depth d must be positive finite numbers");
+  if (!(prm.step > 0) || !std::isfinite(prm.step))
+    return error(Code::invalid_argument, "optimise: step must be a positive finite number (relative to r)");
+  if (!(prm.max_edge >= 0) || !std::isfinite(prm.max_edge))
+    return error(Code::invalid_argument, "optimise: max_edge must be >= 0 and finite (0 = keep the waypoints)");
+  if (!(prm.time_limit >= 0) || !std::isfinite(prm.time_limit))
+    return error(Code::invalid_argument, "optimise: time_limit must be >= 0 and finite (0 = none)");
+  if (prm.samples == 0 && (!(prm.samples_per_disc > 0) || !std::isfinite(prm.samples_per_disc) || prm.min_samples < 1 ||
+                           prm.max_samples < prm.min_samples))
+    return error(Code::invalid_argument, "optimise: samples_per_disc must be positive and 1 <= min_samples <= max_samples");
+  if (!(prm.iterations_per_waypoint >= 0) || !std::isfinite(prm.iterations_per_waypoint))
+    return error(Code::invalid_argument, "optimise: iterations_per_waypoint must be >= 0 and finite");
+  if (!(prm.along_fraction >= 0 && prm.along_fraction <= 1) || !(prm.targeted_fraction >= 0 && prm.targeted_fraction <= 1))
+    return error(Code::invalid_argument, "optimise: along_fraction and targeted_fraction must lie in [0, 1]");
+  if (prm.over_penalty < 0 || prm.over_penalty > 1000)
+    return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
+  if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
+    return error(Code::invalid_argument, "optimise: fold_angle_deg must lie in (0, 180]");
+  {
+    EvalParams ep;
+    ep.tool = tool;
+    if (Status st = check_eval_arguments(surface, in, ep); !st) return st;
+  }
+  const double r = tool.radius;
+  Path path = prm.max_edge > 0 ? refine_path(surface, in, prm.max_edge * r) : in;
+  // waypoint normals: the surface's (zero normals in the input mean "the surface's")
+  for (Waypoint& w : path.waypoints)
+    if (!(w.normal.squaredNorm() > 0)) w.normal = surface.closest_point(w.position).normal;
+  if (prm.relax_iterations > 0)
+    path = relax_path_spacing(surface, path, tool, prm.relax_iterations, prm.relax_spacing, prm.relax_smoothing);
+  const Index W = path.size();
+  // dense-pose spacing as the metrics choose it for this path
+  const double h = prm.pose_spacing > 0 ? prm.pose_spacing * r : std::max(r / 20, std::min(r / 10, path.length() / 2000));
+  const double disc = 3.14159265358979323846 * r * r;
+  const size_t n_samples =
+      prm.samples > 0 ? prm.samples
+                      : size_t(std::min(double(prm.max_samples),
+                                        std::max(double(prm.min_samples), std::round(prm.samples_per_disc * surface.area() / disc))));
+  auto draw = [&](size_t n, uint64_t seed, std::vector<Vec3>& out_samples) {
+    if (prm.even_samples) {
+      even_samples(surface, n, seed, out_samples);
+    } else {
+      std::vector<SurfacePoint> sp;
+      surface.sample(n, seed, sp);
+      out_samples.resize(sp.size());
+      for (size_t i = 0; i < sp.size(); ++i) out_samples[i] = sp[i].position;
+    }
+  };
+  std::vector<Vec3> samples;
+  draw(n_samples, prm.seed, samples);
+  IncrementalCoverage fc, fcc;
+  fc.init(path, tool, samples, h);
+  if (prm.over_penalty > 0) fc.set_over_penalty(prm.over_penalty);
+  const size_t coarse_n = prm.screen_samples > 0 ? std::min(prm.screen_samples, n_samples) : 0;
+  const bool screen = coarse_n > 0 && coarse_n < n_samples;
+  if (screen) {
+    std::vector<Vec3> cs;
+    draw(coarse_n, prm.seed ^ 0x636f61727365ULL, cs);
+    fcc.init(path, tool, cs, h);
+    if (prm.over_penalty > 0) fcc.set_over_penalty(prm.over_penalty);
+  }
+  OptimiseReport rep;
+  rep.waypoints_before = Index(in.size());
+  rep.waypoints_after = W;
+  rep.cost_before = fc.cost();
+
+  // fold-back limits: max(fold angle, the refined input's own turn) per waypoint
+  const double fold = prm.fold_angle_deg * 3.14159265358979323846 / 180;
+  std::vector<double> limit(static_cast<size_t>(W));
+  auto turn = [&](Index i, Index moved, const Vec3& mp) {
+    const Index f = fc.seg_first(i), l = fc.seg_last(i);
+    if (i <= f || i >= l) return 0.0;
+    auto P = [&](Index k) -> const Vec3& { return k == moved ? mp : fc.position(k); };
+    return detail::turn_at(&P(i - 1), P(i), &P(i + 1));
+  };
+  for (Index i = 0; i < W; ++i) limit[i] = std::max(fold, turn(i, kNone, Vec3::Zero()) + 1e-9);
+  // waypoint buckets for crossings and for targeted proposals
+  double max_edge_len = 0;
+  for (Index i = 0; i + 1 < W; ++i)
+    if (fc.seg_last(i) > i) max_edge_len = std::max(max_edge_len, (fc.position(i + 1) - fc.position(i)).norm());
+  const double edge_cap = std::max(1.5 * max_edge_len, 0.5 * r);  // moves may not stretch an edge beyond
+  Eigen::AlignedBox3d bounds = surface.bounds();
+  for (Index i = 0; i < W; ++i) bounds.extend(fc.position(i));
+  bounds.min() -= Vec3::Constant(r);
+  bounds.max() += Vec3::Constant(r);
+  std::vector<Vec3> wp(static_cast<size_t>(W));
+  for (Index i = 0; i < W; ++i) wp[i] = fc.position(i);
+  detail::WaypointBuckets buckets;
+  buckets.build(wp, bounds, std::max(edge_cap, r / 2));
+
+  // Moved waypoints of the current proposal: [m0, m0 + mc) at mp[], mn[].
+  Index m0 = 0, mc = 0;
+  std::vector<Vec3> mp, mn;
+  auto at = [&](Index k, bool moved) -> const Vec3& {
+    return (moved && k >= m0 && k < m0 + mc) ? mp[size_t(k - m0)] : fc.position(k);
+  };
+  // Turning angle at waypoint i (0 at segment ends), before or after the move.
+  auto turn_m = [&](Index i, bool moved) {
+    if (i <= fc.seg_first(i) || i >= fc.seg_last(i)) return 0.0;
+    return detail::turn_at(&at(i - 1, moved), at(i, moved), &at(i + 1, moved));
+  };
+  // Crossings between the moved range's edges and path edges near them (projected on
+  // the tangent plane at the moved waypoint of each edge), before or after the move.
+  auto crossings = [&](bool moved) {
+    int count = 0;
+    const Index f = fc.seg_first(m0), l = fc.seg_last(m0);
+    for (Index e0 = std::max(f, m0 - 1); e0 < std::min(l, m0 + mc); ++e0) {
+      const Index e1 = e0 + 1;
+      const Vec3& C = at(e0, moved);
+      const Vec3& D = at(e1, moved);
+      const Vec3 nj = fc.normal(e0 >= m0 ? e0 : e1);
+      const Vec3 ex = nj.unitOrthogonal(), ey = nj.cross(ex);
+      auto to2 = [&](const Vec3& v) { return Vec2((v - C).dot(ex), (v - C).dot(ey)); };
+      const Vec2 c2 = to2(C), d2 = to2(D);
+      buckets.for_each_near(C, 2 * edge_cap, [&](Index a) {
+        // edges (a, a+1) with a in the neighbourhood (each edge once: by its first end)
+        if (a >= fc.seg_last(a)) return;
+        const Index b = a + 1;
+        if (a == e0 || a == e1 || b == e0 || b == e1) return;  // adjacent edges
+        // an edge of the moved range is checked from its own side once
+        if (a >= std::max(f, m0 - 1) && a < std::min(l, m0 + mc) && a < e0) return;
+        if (fc.normal(a).dot(nj) < 0.3) return;  // another sheet of the surface
+        const Vec3& A = at(a, moved);
+        const Vec3& B = at(b, moved);
+        if ((A - C).norm() > 3 * edge_cap) return;  // far in 3-D
+        if (detail::segments_cross_2d(to2(A), to2(B), c2, d2)) ++count;
+      });
+    }
+    return count;
+  };
+
+  Rng rng(prm.seed ^ 0x9e3779b97f4a7c15ULL);
+  const size_t budget = prm.iterations > 0 ? prm.iterations : size_t(prm.iterations_per_waypoint * double(W));
+  const size_t trace_every = std::max<size_t>(1, budget / 50);
+  rep.trace.push_back({0, 0.0, fc.cost()});
+  const std::vector<int>& counts = fc.counts_sorted();
+  size_t N = fc.num_samples();
+  const double pi = 3.14159265358979323846;
+  size_t it = 0;
+  Status result = Status::Ok();
+  for (; it < budget; ++it) {
+    if (prm.progress_every > 0 && it % prm.progress_every == 0 && it > 0) {
+      if (prm.progress && !prm.progress("optimise", double(it) / double(budget))) {
+        result = error(Code::cancelled, "optimise: cancelled by the progress callback after " + std::to_string(it) + " proposals");
+        break;
+      }
+      if (prm.time_limit > 0 && elapsed() >= prm.time_limit) { rep.stopped_by_time = true; break; }
+    }
+    if ((it + 1) % trace_every == 0) rep.trace.push_back({it + 1, elapsed(), fc.cost()});
+    if (prm.resample_every > 0 && it > 0 && it % prm.resample_every == 0) {
+      // new samples: the path cannot fit itself to one sample set
+      const uint64_t es = detail::mix_seed(prm.seed, 100 + it / prm.resample_every);
+      draw(n_samples, es, samples);
+      fc.resample(samples);
+      if (screen) {
+        draw(coarse_n, es ^ 0x636f61727365ULL, samples);
+        fcc.resample(samples);
+      }
+      N = fc.num_samples();
+    }
+    // choose the waypoint and the direction
+    Index j = kNone;
+    double sign = 0;  // for targeted moves: +1 towards the sample, -1 away
+    Vec3 target = Vec3::Zero();
+    if (prm.targeted_fraction > 0 && rng.uniform() < prm.targeted_fraction) {
+      for (int tries = 0; tries < 32; ++tries) {
+        const Index k = Index(rng.below(N));
+        if (counts[k] == 1) continue;
+        target = fc.sample_point(k);
+        double best = std::numeric_limits<double>::infinity();
+        buckets.for_each_near(target, r, [&](Index i) {
+          const double d2 = (fc.position(i) - target).squaredNorm();
+          if (d2 < best || (d2 == best && i < j)) { best = d2; j = i; }
+        });
+        if (j != kNone) { sign = counts[k] == 0 ? 1 : -1; break; }
+      }
+    }
+    if (j == kNone) j = Index(rng.below(size_t(W)));
+    const Index f = fc.seg_first(j), l = fc.seg_last(j);
+    if (f == l) continue;
+    // lateral direction at waypoint i (normal x path tangent)
+    auto frame = [&](Index i, Vec3& tg, Vec3& side) {
+      const Vec3& ni = fc.normal(i);
+      tg = fc.position(std::min(l, i + 1)) - fc.position(std::max(f, i - 1));
+      tg -= tg.dot(ni) * ni;
+      if (!(tg.norm() > 0)) return false;
+      tg.normalize();
+      side = ni.cross(tg);
+      return true;
+    };
+    Vec3 tg, side;
+    if (!frame(j, tg, side)) continue;
+    const double dist = prm.step * r * rng.uniform();
+    const bool section = prm.section_fraction > 0 && prm.section_max > 0 && rng.uniform() < prm.section_fraction;
+    const Index w = section ? Index(1 + rng.below(size_t(prm.section_max))) : 0;
+    bool along = false;
+    double s = 1;  // sign of the move along `side` (or along tg)
+    if (sign != 0) {
+      s = ((target - fc.position(j)).dot(side) >= 0 ? 1.0 : -1.0) * sign;
+    } else {
+      along = !section && rng.uniform() < prm.along_fraction;
+      s = rng.uniform() < 0.5 ? 1.0 : -1.0;
+    }
+    m0 = std::max(f, j - w);
+    const Index m1 = std::min(l, j + w);
+    mc = m1 - m0 + 1;
+    mp.resize(size_t(mc));
+    mn.resize(size_t(mc));
+    bool bad = false;
+    for (Index i = m0; i <= m1 && !bad; ++i) {
+      Vec3 dir;
+      if (i == j) {
+        dir = along ? tg : side;
+      } else {
+        Vec3 ti, si;
+        if (!frame(i, ti, si)) { bad = true; break; }
+        dir = si.dot(side) >= 0 ? si : Vec3(-si);
+      }
+      // weight: 1 at j, falling as cos^2 to 0 one waypoint beyond the range
+      const double u = double(i - j) / double(w + 1);
+      const double c = std::cos(0.5 * pi * u);
+      const SurfacePoint sp = surface.closest_point(fc.position(i) + (s * dist * c * c) * dir);
+      if (!finite3(sp.position)) { bad = true; break; }
+      mp[size_t(i - m0)] = sp.position;
+      mn[size_t(i - m0)] = sp.normal;
+    }
+    if (bad) continue;
+    // edge length cap (keeps the crossing search local)
+    for (Index e = std::max(f, m0 - 1); e < std::min(l, m1 + 1) && !bad; ++e)
+      if ((at(e + 1, true) - at(e, true)).norm() > edge_cap) bad = true;
+    if (bad) continue;
+    // two-level evaluation: the coarse model (fewer samples) screens the proposal first
+    if (screen) {
+      const long long devc = fcc.propose_range(m0, mc, mp.data(), mn.data());
+      if (devc > fcc.dev()) continue;
+      ++rep.screened;
+    }
+    const long long dev = fc.propose_range(m0, mc, mp.data(), mn.data());
+    bool accept = dev < fc.dev();
+    if (!accept && dev == fc.dev() && prm.smooth_ties) {
+      double before = 0, after = 0;
+      for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) {
+        const double a0 = turn_m(i, false), a1 = turn_m(i, true);
+        before += a0 * a0;
+        after += a1 * a1;
+      }
+      accept = after < before;
+    }
+    if (!accept) continue;
+    // fold-backs and crossings
+    bool ok = true;
+    for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1) && ok; ++i)
+      if (turn_m(i, true) > limit[i]) ok = false;
+    if (ok && crossings(true) > crossings(false)) ok = false;
+    if (!ok) { ++rep.rejected_fold; continue; }
+    fc.commit();
+    if (screen) fcc.commit();
+    for (Index i = m0; i <= m1; ++i) buckets.move(i, mp[size_t(i - m0)]);
+    ++rep.accepted;
+  }
+  rep.proposals = it;
+  rep.samples_tested = fc.samples_tested() + fcc.samples_tested();
+  rep.seconds = elapsed();
+  rep.cost_after = fc.cost();
+  rep.trace.push_back({it, rep.seconds, fc.cost()});
+  out = fc.path(path);
+  if (report) *report = std::move(rep);
+  return result;
+}
+
+
+// ---- plan_path ----------------------------------------------------------------------
+
+namespace detail {
+inline double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+}  // namespace detail
+
+uint64_t plan_optimise_seed(uint64_t seed) { return detail::mix_seed(seed, 1); }
+uint64_t plan_eval_seed(uint64_t seed) { return detail::mix_seed(seed, 2); }
+uint64_t plan_search_seed(uint64_t seed) { return detail::mix_seed(seed, 3); }
+
+Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res) {
+  res = PlanResult();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Tool& tool = prm.tool;
+  if (!(tool.radius > 0) || !std::isfinite(tool.radius) || !(tool.depth > 0) || !std::isfinite(tool.depth))
+    return error(Code::invalid_argument, "plan: tool radius r and depth d must be positive finite numbers (got r = " +
+                                             std::to_string(tool.radius) + ", d = " + std::to_string(tool.depth) + ")");
+  if (!(prm.edge_length >= 0) || !std::isfinite(prm.edge_length))
+    return error(Code::invalid_argument, "plan: edge_length must be >= 0 and finite (0 = automatic)");
+  const ResolutionParams& rp = prm.resolution;
+  if (!(rp.min_rel > 0) || !(rp.max_rel > rp.min_rel) || !std::isfinite(rp.max_rel))
+    return error(Code::invalid_argument, "plan: resolution bracket needs 0 < min_rel < max_rel (finite)");
+  if (!(rp.rel_step > 0 && rp.rel_step < 1)) return error(Code::invalid_argument, "plan: resolution rel_step must lie in (0, 1)");
+  if (!(rp.trial_fraction >= 0 && rp.trial_fraction <= 1))
+    return error(Code::invalid_argument, "plan: resolution trial_fraction must lie in [0, 1]");
+  if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
+  if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
+  const double r = tool.radius;
+  res.optimise_seed = plan_optimise_seed(prm.seed);
+  res.eval_seed = plan_eval_seed(prm.seed);
+  const uint64_t search_seed = plan_search_seed(prm.seed);
+  auto report = [&](const char* stage, double f) { return !prm.progress || prm.progress(stage, f); };
+  auto cancelled = [](const char* stage) { return error(Code::cancelled, std::string("plan: cancelled during ") + stage); };
+  const MeshSurface* mesh_surface = dynamic_cast<const MeshSurface*>(&surface);
+
+  // mesh at edge L (timed as remeshing)
+  auto make_mesh = [&](double L, Mesh& m) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    Status st;
+    if (mesh_surface) {
+      RemeshParams rm = prm.remesh;
+      rm.target_edge_length = L;
+      st = remesh(mesh_surface->mesh(), rm, m);
+    } else {
+      st = surface.tessellate(L, m);
+    }
+    res.timings.remesh += detail::seconds_since(t);
+    return st;
+  };
+  SkeletonParams sp;
+  sp.strategy = prm.strategy;
+  sp.direction = prm.direction;
+  sp.surface = &surface;
+  auto make_skeleton = [&](const Mesh& m, Path& p, SkeletonInfo* info) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    Status st = coverage_skeleton(m, sp, p, info);
+    res.timings.skeleton += detail::seconds_since(t);
+    return st;
+  };
+  OptimiseParams op = prm.optimise;
+  op.seed = res.optimise_seed;
+
+  double L = prm.edge_length;
+  Mesh mesh;
+  Path skeleton, start;  // start: where the final optimisation begins
+  size_t used_iterations = 0;
+  if (L > 0) {
+    if (!report("remesh", 0)) return cancelled("remesh");
+    if (Status st = make_mesh(L, mesh); !st) return st;
+  } else {
+    // step 1: bisection on U - O of the skeleton
+    const auto ts = std::chrono::steady_clock::now();
+    EvalParams ep;
+    ep.tool = tool;
+    ep.samples = rp.samples;
+    ep.seed = search_seed;
+    ep.keep_samples = false;
+    std::vector<ResolutionTrial> trials;
+    auto trial = [&](double rel, ResolutionTrial& t, Mesh* keep) -> Status {
+      t = ResolutionTrial();
+      t.edge_length = rel * r;
+      Mesh m;
+      if (Status st = make_mesh(t.edge_length, m); !st) return st;
+      t.faces = m.num_faces();
+      Path p;
+      if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+      EvalResult e;
+      if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+      t.U = e.U; t.O = e.O; t.cost = e.cost;
+      if (keep) *keep = std::move(m);
+      return Status::Ok();
+    };
+    double lo = rp.min_rel, hi = rp.max_rel;
+    ResolutionTrial tlo, thi;
+    if (Status st = trial(lo, tlo, nullptr); !st) return st;
+    if (Status st = trial(hi, thi, nullptr); !st) return st;
+    trials.push_back(tlo);
+    trials.push_back(thi);
+    double crossing;
+    if (tlo.U - tlo.O >= 0) crossing = lo;
+    else if (thi.U - thi.O <= 0) crossing = hi;
+    else {
+      for (int k = 0; k < rp.bisection_steps; ++k) {
+        if (!report("resolution", 0.5 * (k + 1) / rp.bisection_steps)) return cancelled("resolution");
+        const double mid = std::sqrt(lo * hi);  // geometric: L spans a ratio, not an interval
+        ResolutionTrial tm;
+        if (Status st = trial(mid, tm, nullptr); !st) return st;
+        trials.push_back(tm);
+        if (tm.U - tm.O < 0) { lo = mid; tlo = tm; } else { hi = mid; thi = tm; }
+      }
+      // the side nearer to U = O
+      crossing = std::abs(tlo.U - tlo.O) <= std::abs(thi.U - thi.O) ? lo : hi;
+    }
+    // step 2: candidates (distinct meshes) at the crossing and finer, short optimisations
+    std::vector<double> cands;
+    std::vector<Index> faces_seen;
+    double rel = crossing;
+    for (int c = 0; c <= rp.finer && rel >= rp.min_rel * 0.999; ) {
+      ResolutionTrial t;
+      Mesh m;
+      if (Status st = trial(rel, t, &m); !st) return st;
+      if (std::find(faces_seen.begin(), faces_seen.end(), t.faces) == faces_seen.end()) {
+        faces_seen.push_back(t.faces);
+        trials.push_back(t);
+        cands.push_back(rel);
+        ++c;
+      }
+      rel *= rp.rel_step;
+      if (rel < rp.min_rel) break;
+    }
+    // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
+    const bool auto_budget = prm.optimise.iterations == 0;
+    const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
+    const bool run_trials = auto_budget ? rp.trial_fraction * prm.optimise.iterations_per_waypoint >= 1 : trial_budget > 0;
+    double best_cost = std::numeric_limits<double>::infinity();
+    Index best = kNone;
+    if (cands.size() == 1 || !run_trials) {
+      best = Index(trials.size() - cands.size());
+    } else {
+      for (size_t c = 0; c < cands.size(); ++c) {
+        if (!report("resolution", 0.5 + 0.5 * double(c) / cands.size())) return cancelled("resolution");
+        ResolutionTrial& t = trials[trials.size() - cands.size() + c];
+        Mesh m;
+        if (Status st = make_mesh(t.edge_length, m); !st) return st;
+        Path p, o;
+        if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+        OptimiseParams top = op;
+        top.iterations = auto_budget ? 0 : trial_budget;
+        top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
+        top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
+        top.progress = nullptr;
+        OptimiseReport orep;
+        const auto to = std::chrono::steady_clock::now();
+        if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
+        res.timings.optimise += detail::seconds_since(to);
+        t.optimised_cost = orep.cost_after;
+        if (orep.cost_after < best_cost) {
+          used_iterations = orep.proposals;  // of the winner, whose path continues
+          best_cost = orep.cost_after;
+          best = Index(trials.size() - cands.size() + c);
+          start = std::move(o);
+        }
+      }
+    }
+    L = trials[best].edge_length;
+    res.resolution = trials;
+    // the search's own remeshing, skeletons and short optimisations count as "resolution"
+    res.timings.resolution = detail::seconds_since(ts);
+    res.timings.remesh = res.timings.skeleton = res.timings.optimise = 0;
+    if (Status st = make_mesh(L, mesh); !st) return st;
+  }
+  res.edge_length = L;
+  // subdivision (timed for the record; the skeleton walks the sub-facets implicitly)
+  {
+    const auto t = std::chrono::steady_clock::now();
+    Mesh quads;
+    if (Status st = subdivide(mesh, quads); !st) return st;
+    res.timings.subdivide = detail::seconds_since(t);
+  }
+  if (!report("skeleton", 0)) return cancelled("skeleton");
+  if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) return st;
+  // optimisation (continuing from the winning trial, if any, with the rest of the budget)
+  {
+    OptimiseParams fop = op;
+    if (prm.optimise.iterations > 0) {
+      fop.iterations = prm.optimise.iterations > used_iterations ? prm.optimise.iterations - used_iterations : 0;
+      if (fop.iterations == 0) fop.iterations = 1;  // 0 would mean automatic
+    } else if (!start.waypoints.empty()) {
+      fop.iterations_per_waypoint = (1 - rp.trial_fraction) * op.iterations_per_waypoint;
+    }
+    if (op.time_limit > 0) fop.time_limit = std::max(0.0, op.time_limit - res.timings.optimise);
+    if (!start.waypoints.empty()) fop.relax_iterations = 0;  // done in the trial
+    fop.progress = [&](const char* stage, double f) { return report(stage, f); };
+    if (!report("optimise", 0)) return cancelled("optimise");
+    const auto to = std::chrono::steady_clock::now();
+    Status st = optimise_path(surface, start.waypoints.empty() ? skeleton : start, tool, fop, res.path, &res.optimise);
+    res.timings.optimise += detail::seconds_since(to);
+    res.optimise.proposals += used_iterations;  // the winning trial's proposals too
+    if (st.code == Code::cancelled) return cancelled("optimise");
+    if (!st) return st;
+  }
+  // fresh evaluation
+  if (!report("evaluate", 0)) return cancelled("evaluate");
+  {
+    const auto t = std::chrono::steady_clock::now();
+    EvalParams ep;
+    ep.tool = tool;
+    ep.samples = prm.eval_samples;
+    ep.seed = res.eval_seed;
+    if (Status st = evaluate_coverage(surface, res.path, ep, res.eval); !st) return st;
+    ep.keep_samples = false;
+    if (Status st = evaluate_coverage(surface, skeleton, ep, res.skeleton_eval); !st) return st;
+    res.timings.evaluate = detail::seconds_since(t);
+  }
+  res.skeleton = std::move(skeleton);
+  res.mesh = std::move(mesh);
+  if (mesh_surface) {
+    res.surface_mesh = mesh_surface->mesh();
+  } else if (Status st = surface.tessellate(prm.surface_mesh_rel * r, res.surface_mesh); !st) {
+    res.surface_mesh.clear();  // pictures only: not an error of the plan
+  }
+  res.timings.total = detail::seconds_since(t0);
+  report("evaluate", 1);
+  return Status::Ok();
+}
+
+}  // namespace nuc

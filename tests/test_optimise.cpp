@@ -1,0 +1,354 @@
+// Optimiser (incremental coverage, moves, fold-backs), the `aligned` skeleton strategy,
+// automatic resolution and the plan_path() pipeline.
+#include "testutil.hpp"
+
+using namespace nuc;
+
+namespace {
+
+// A flat square [0, w]^2 (z = 0) as a mesh surface: chords lie on it, so the optimiser's
+// pose model and the metrics' per-edge resampling coincide exactly.
+std::unique_ptr<MeshSurface> flat_square(double w, int n = 8) {
+  std::unique_ptr<MeshSurface> s;
+  REQUIRE(MeshSurface::create(nuctest::grid(n, n, w, w, true, [](double, double) { return 0.0; }), s, "flat").ok());
+  return s;
+}
+
+Path skeleton_of(const Surface& s, double L, SkeletonStrategy strategy = SkeletonStrategy::paper) {
+  Mesh m;
+  REQUIRE(s.tessellate(L, m).ok());
+  SkeletonParams sp;
+  sp.strategy = strategy;
+  sp.surface = &s;
+  Path p;
+  REQUIRE(coverage_skeleton(m, sp, p).ok());
+  return p;
+}
+
+// Turning angle at each interior waypoint of each segment.
+std::vector<double> turns(const Path& p) {
+  std::vector<double> t(p.waypoints.size(), 0.0);
+  for (Index s = 0; s < p.num_segments(); ++s)
+    for (Index i = p.segment_offsets[s] + 1; i + 1 < p.segment_offsets[s + 1]; ++i) {
+      const Vec3 a = p.waypoints[i].position - p.waypoints[i - 1].position;
+      const Vec3 b = p.waypoints[i + 1].position - p.waypoints[i].position;
+      if (a.norm() > 0 && b.norm() > 0) t[i] = std::acos(std::max(-1.0, std::min(1.0, a.dot(b) / (a.norm() * b.norm()))));
+    }
+  return t;
+}
+
+// Proper crossings between non-adjacent edges of a path in the plane z = 0 (brute force).
+int plane_crossings(const Path& p) {
+  struct E { Vec2 a, b; Index i; };
+  std::vector<E> e;
+  for (Index s = 0; s < p.num_segments(); ++s)
+    for (Index i = p.segment_offsets[s]; i + 1 < p.segment_offsets[s + 1]; ++i)
+      e.push_back({p.waypoints[i].position.head<2>(), p.waypoints[i + 1].position.head<2>(), i});
+  auto orient = [](const Vec2& a, const Vec2& b, const Vec2& c) {
+    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  };
+  int n = 0;
+  for (size_t x = 0; x < e.size(); ++x)
+    for (size_t y = x + 2; y < e.size(); ++y) {
+      if (e[y].i == e[x].i + 1) continue;
+      const double d1 = orient(e[y].a, e[y].b, e[x].a), d2 = orient(e[y].a, e[y].b, e[x].b);
+      const double d3 = orient(e[x].a, e[x].b, e[y].a), d4 = orient(e[x].a, e[x].b, e[y].b);
+      if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0))) ++n;
+    }
+  return n;
+}
+
+bool same_path(const Path& a, const Path& b) {
+  if (a.segment_offsets != b.segment_offsets || a.waypoints.size() != b.waypoints.size()) return false;
+  for (size_t i = 0; i < a.waypoints.size(); ++i)
+    if (a.waypoints[i].position != b.waypoints[i].position || a.waypoints[i].normal != b.waypoints[i].normal) return false;
+  return true;
+}
+
+OptimiseParams small_budget(size_t iterations) {
+  OptimiseParams op;
+  op.iterations = iterations;
+  op.samples = 3000;
+  op.resample_every = 1000;
+  return op;
+}
+
+}  // namespace
+
+TEST_SUITE("optimise") {
+
+TEST_CASE("IncrementalCoverage: after many moves the counts equal a full recount") {
+  const auto s = flat_square(0.2);
+  const Tool tool;
+  const Path p = refine_path(*s, skeleton_of(*s, 0.1), 0.5 * tool.radius);
+  std::vector<Vec3> q;
+  even_samples(*s, 4000, 11, q);
+  IncrementalCoverage ic;
+  ic.init(p, tool, q, 0.002);
+  Rng rng(5);
+  int committed = 0, changed = 0;
+  for (int it = 0; it < 3000; ++it) {
+    const Index j = Index(rng.below(size_t(ic.size())));
+    const Index f = ic.seg_first(j), l = ic.seg_last(j);
+    const Index count = std::min<Index>(l - j + 1, Index(1 + rng.below(4)));
+    std::vector<Vec3> np, nn;
+    for (Index i = j; i < j + count; ++i) {
+      const Vec3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), 0);
+      np.push_back(s->closest_point(ic.position(i) + 0.005 * d).position);
+      nn.push_back(Vec3::UnitZ());
+    }
+    (void)f;
+    const long long before = ic.dev();
+    const long long after = ic.propose_range(j, count, np.data(), nn.data());
+    if (after != before) ++changed;
+    if (rng.uniform() < 0.5) { ic.commit(); ++committed; }
+  }
+  CHECK(committed > 1000);
+  CHECK(changed > 100);  // the moves did change coverage
+  // full recount of the same model
+  IncrementalCoverage fresh;
+  const Path moved = ic.path(p);
+  fresh.init(moved, tool, q, 0.002);
+  CHECK(fresh.dev() == ic.dev());
+  CHECK(fresh.counts_sorted() == ic.counts_sorted());
+  CHECK(fresh.histogram() == ic.histogram());
+  // and the metrics' own evaluation (per-edge resampling at the same spacing, on a plane
+  // where chord points are surface points): the same counts
+  DensePoses d;
+  ResampleParams rp;
+  rp.spacing = 0.002;
+  rp.mode = Resampling::per_edge;
+  REQUIRE(resample_path(*s, moved, tool, rp, d).ok());
+  std::vector<int> ref;
+  REQUIRE(coverage_counts(d, tool, q, ref).ok());
+  std::vector<int> mine(q.size());
+  for (size_t k = 0; k < q.size(); ++k) mine[size_t(ic.sample_order()[k])] = ic.counts_sorted()[k];
+  CHECK(mine == ref);
+}
+
+TEST_CASE("IncrementalCoverage: long moved ranges (several mask words) stay exact") {
+  const auto s = flat_square(0.2);
+  const Tool tool;
+  // long edges: > 52 poses per block side
+  const Path p = skeleton_of(*s, 0.1);
+  std::vector<Vec3> q;
+  even_samples(*s, 3000, 3, q);
+  IncrementalCoverage ic;
+  ic.init(p, tool, q, 0.0005);
+  Rng rng(9);
+  for (int it = 0; it < 300; ++it) {
+    const Index j = Index(rng.below(size_t(ic.size())));
+    const Index count = std::min<Index>(ic.seg_last(j) - j + 1, 3);
+    std::vector<Vec3> np(static_cast<size_t>(count)), nn(static_cast<size_t>(count), Vec3::UnitZ());
+    for (Index i = 0; i < count; ++i)
+      np[size_t(i)] = s->closest_point(ic.position(j + i) + Vec3(rng.uniform(-0.01, 0.01), rng.uniform(-0.01, 0.01), 0)).position;
+    ic.propose_range(j, count, np.data(), nn.data());
+    ic.commit();
+  }
+  IncrementalCoverage fresh;
+  fresh.init(ic.path(p), tool, q, 0.0005);
+  CHECK(fresh.counts_sorted() == ic.counts_sorted());
+}
+
+TEST_CASE("optimise_path: lowers the Cost on fresh samples, deterministic per seed") {
+  const auto s = flat_square(0.2, 4);
+  const Tool tool;
+  const Path p = skeleton_of(*s, 0.1);
+  OptimiseParams op = small_budget(20000);
+  Path a, b, c;
+  OptimiseReport ra;
+  REQUIRE(optimise_path(*s, p, tool, op, a, &ra).ok());
+  REQUIRE(optimise_path(*s, p, tool, op, b).ok());
+  CHECK(same_path(a, b));
+  op.seed += 1;
+  REQUIRE(optimise_path(*s, p, tool, op, c).ok());
+  CHECK_FALSE(same_path(a, c));
+  CHECK(ra.proposals == 20000);
+  CHECK(ra.accepted > 0);
+  CHECK(ra.cost_after < ra.cost_before);
+  // judged by the metrics on samples the optimiser never saw
+  EvalParams ep;
+  ep.tool = tool;
+  ep.samples = 20000;
+  ep.seed = 424242;
+  EvalResult e0, e1;
+  REQUIRE(evaluate_coverage(*s, p, ep, e0).ok());
+  REQUIRE(evaluate_coverage(*s, a, ep, e1).ok());
+  CHECK(e1.cost < 0.7 * e0.cost);
+  // the input is untouched and the result lies on the surface with the surface's normals
+  for (const Waypoint& w : a.waypoints) {
+    CHECK(std::abs(w.position.z()) < 1e-12);
+    CHECK(std::abs(w.normal.z() - 1) < 1e-12);
+  }
+}
+
+TEST_CASE("optimise_path: no new fold-backs, no new crossings") {
+  const auto s = flat_square(0.2, 5);
+  const Tool tool;
+  const Path p = skeleton_of(*s, 0.08);
+  OptimiseParams op = small_budget(30000);
+  op.step = 0.3;  // large moves: more chances to fold
+  op.fold_angle_deg = 100;
+  Path out;
+  OptimiseReport rep;
+  REQUIRE(optimise_path(*s, p, tool, op, out, &rep).ok());
+  const Path refined = refine_path(*s, p, op.max_edge * tool.radius);
+  REQUIRE(refined.size() == out.size());
+  const std::vector<double> t0 = turns(refined), t1 = turns(out);
+  const double limit = op.fold_angle_deg * 3.14159265358979323846 / 180;
+  for (size_t i = 0; i < t1.size(); ++i) CHECK(t1[i] <= std::max(limit, t0[i]) + 1e-9);
+  CHECK(plane_crossings(refined) == 0);
+  CHECK(plane_crossings(out) == 0);
+  CHECK(rep.rejected_fold > 0);  // the rule was exercised
+}
+
+TEST_CASE("optimise_path: cancellation, budgets and bad arguments") {
+  const auto s = flat_square(0.2, 4);
+  const Tool tool;
+  const Path p = skeleton_of(*s, 0.1);
+  OptimiseParams op = small_budget(100000);
+  op.progress_every = 1000;
+  int calls = 0;
+  op.progress = [&](const char* stage, double f) {
+    CHECK(std::string(stage) == "optimise");
+    CHECK(f >= 0);
+    CHECK(f <= 1);
+    return ++calls < 3;
+  };
+  Path out;
+  OptimiseReport rep;
+  const Status st = optimise_path(*s, p, tool, op, out, &rep);
+  CHECK(st.code == Code::cancelled);
+  CHECK(rep.proposals == 3000);
+  CHECK(out.size() > p.size());  // the partial result is still a path
+  // a time budget stops the run early
+  op.progress = nullptr;
+  op.iterations = 100000000;
+  op.time_limit = 0.2;
+  REQUIRE(optimise_path(*s, p, tool, op, out, &rep).ok());
+  CHECK(rep.stopped_by_time);
+  CHECK(rep.proposals < op.iterations);
+  // bad arguments
+  OptimiseParams bad = small_budget(10);
+  Tool t0;
+  t0.radius = 0;
+  CHECK(optimise_path(*s, p, t0, bad, out).code == Code::invalid_argument);
+  bad.step = -1;
+  CHECK(optimise_path(*s, p, tool, bad, out).code == Code::invalid_argument);
+  bad = small_budget(10);
+  bad.fold_angle_deg = 0;
+  CHECK(optimise_path(*s, p, tool, bad, out).code == Code::invalid_argument);
+  Path one;
+  one.waypoints.push_back(Waypoint{});
+  one.end_segment();
+  CHECK(optimise_path(*s, one, tool, small_budget(10), out).code == Code::invalid_argument);
+}
+
+TEST_CASE("refine_path and even_samples") {
+  const auto s = flat_square(0.2);
+  const Path p = skeleton_of(*s, 0.1);
+  const Path r = refine_path(*s, p, 0.01);
+  CHECK(r.num_segments() == p.num_segments());
+  CHECK(r.length() == doctest::Approx(p.length()).epsilon(1e-9));
+  for (Index seg = 0; seg < r.num_segments(); ++seg)
+    for (Index i = r.segment_offsets[seg] + 1; i < r.segment_offsets[seg + 1]; ++i)
+      CHECK((r.waypoints[i].position - r.waypoints[i - 1].position).norm() <= 0.01 + 1e-12);
+  std::vector<Vec3> q;
+  even_samples(*s, 2000, 1, q);
+  CHECK(q.size() == 2000);
+  // evenly spread: no two samples closer than a fraction of the mean spacing
+  double dmin = 1;
+  for (size_t i = 0; i < q.size(); ++i)
+    for (size_t j = i + 1; j < q.size(); ++j) dmin = std::min(dmin, (q[i] - q[j]).norm());
+  CHECK(dmin > 0.3 * std::sqrt(0.04 / 2000));
+}
+
+TEST_CASE("plan_path: fixed edge, fresh evaluation, deterministic") {
+  const SaddleSurface saddle(2.0, 0.06, "small saddle");
+  PlanParams pp;
+  pp.edge_length = 0.06;
+  pp.optimise = small_budget(8000);
+  pp.eval_samples = 20000;
+  PlanResult a, b;
+  REQUIRE(plan_path(saddle, pp, a).ok());
+  REQUIRE(plan_path(saddle, pp, b).ok());
+  CHECK(same_path(a.path, b.path));
+  CHECK(a.eval.cost == b.eval.cost);
+  CHECK(a.edge_length == 0.06);
+  CHECK(a.resolution.empty());
+  CHECK(a.eval.samples == 20000);
+  CHECK(a.eval_seed != a.optimise_seed);
+  CHECK(a.eval_seed == plan_eval_seed(pp.seed));
+  // the reported figures are a fresh evaluation of the returned path
+  EvalParams ep;
+  ep.samples = 20000;
+  ep.seed = a.eval_seed;
+  EvalResult e;
+  REQUIRE(evaluate_coverage(saddle, a.path, ep, e).ok());
+  CHECK(e.cost == a.eval.cost);
+  CHECK(a.eval.cost < a.skeleton_eval.cost);
+  CHECK(nuctest::check_skeleton(a.mesh, a.skeleton) == "");
+  CHECK(a.timings.total >= a.timings.optimise);
+  CHECK(!a.surface_mesh.empty());
+}
+
+TEST_CASE("plan_path: automatic resolution brackets U = O") {
+  const SaddleSurface saddle(2.0, 0.08, "small saddle");
+  PlanParams pp;
+  pp.optimise = small_budget(4000);
+  pp.eval_samples = 5000;
+  pp.resolution.bisection_steps = 5;
+  PlanResult res;
+  REQUIRE(plan_path(saddle, pp, res).ok());
+  REQUIRE(res.resolution.size() >= 3);
+  CHECK(res.edge_length >= pp.resolution.min_rel * pp.tool.radius * 0.999);
+  CHECK(res.edge_length <= pp.resolution.max_rel * pp.tool.radius * 1.001);
+  // the bracket ends: U < O at the finest, U > O at the coarsest
+  CHECK(res.resolution[0].U < res.resolution[0].O);
+  CHECK(res.resolution[1].U > res.resolution[1].O);
+  bool chosen = false;
+  for (const ResolutionTrial& t : res.resolution) chosen |= std::abs(t.edge_length - res.edge_length) < 1e-15;
+  CHECK(chosen);
+}
+
+TEST_CASE("plan_path: cancellation and bad parameters") {
+  const SaddleSurface saddle(2.0, 0.06, "small saddle");
+  PlanParams pp;
+  pp.edge_length = 0.06;
+  pp.optimise = small_budget(8000);
+  pp.progress = [](const char* stage, double) { return std::string(stage) != "optimise"; };
+  PlanResult res;
+  CHECK(plan_path(saddle, pp, res).code == Code::cancelled);
+  pp.progress = nullptr;
+  pp.tool.depth = -1;
+  CHECK(plan_path(saddle, pp, res).code == Code::invalid_argument);
+  pp.tool.depth = 0.01;
+  pp.edge_length = std::numeric_limits<double>::quiet_NaN();
+  CHECK(plan_path(saddle, pp, res).code == Code::invalid_argument);
+}
+
+TEST_CASE("plan_path: user meshes (closed, genus 1, holes)") {
+  Mesh holes;
+  {
+    const Mesh g = nuctest::grid(8, 8, 0.3, 0.3, true, [](double x, double y) { return 0.3 * (x * x - y * y); });
+    holes.positions = g.positions;
+    for (Index f = 0; f < g.num_faces(); ++f)
+      if (f != 40 && f != 41 && f != 90 && f != 91) holes.add_face(g.face_begin(f), g.face_size(f));
+  }
+  const std::vector<Mesh> meshes = {nuctest::sphere(16, 10, 0.08), nuctest::torus(20, 10, 0.1, 0.04), holes};
+  for (const Mesh& m : meshes) {
+    std::unique_ptr<MeshSurface> s;
+    REQUIRE(MeshSurface::create(m, s).ok());
+    PlanParams pp;
+    pp.edge_length = 0.04;
+    pp.optimise = small_budget(3000);
+    pp.eval_samples = 5000;
+    PlanResult res;
+    REQUIRE(plan_path(*s, pp, res).ok());
+    CHECK(nuctest::check_skeleton(res.mesh, res.skeleton) == "");
+    CHECK(res.eval.samples == 5000);
+    CHECK(res.eval.cost <= res.skeleton_eval.cost + 0.02);
+  }
+}
+
+}  // TEST_SUITE
