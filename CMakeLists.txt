@@ -69,6 +69,7 @@ if(NUC_BUILD_CLI)
     examples/cli/cmd_baseline.cpp
     examples/cli/cmd_plan.cpp
     examples/cli/cmd_fit.cpp
+    examples/cli/cmd_remesh.cpp
   )
   add_executable(nuc_cli ${NUC_CLI_SOURCES})
   set_target_properties(nuc_cli PROPERTIES OUTPUT_NAME nuc)
@@ -89,6 +90,7 @@ if(NUC_BUILD_TESTS)
     tests/test_points.cpp
     tests/test_optimise.cpp
     tests/test_bspline.cpp
+    tests/test_remesh.cpp
   )
   add_executable(nuc_tests tests/main.cpp ${NUC_TEST_SOURCES})
   target_include_directories(nuc_tests PRIVATE ${DOCTEST_INCLUDE_DIR})

@@ -1454,13 +1454,23 @@ namespace nuc {
 // [SECTION] Optimiser (paper Step 3)
 /// Stochastic local optimisation of a coverage path against the coverage Cost.
 ///
-/// Per proposal: pick a waypoint, a direction in its tangent plane (perpendicular to the
-/// path, or along it) and a distance up to `step` r; move the waypoint there, put it back
-/// on the surface (closest point, normal of the surface) and keep the move only if the
-/// Cost on the optimiser's own samples decreases (or stays equal while the path gets
-/// smoother, see `smooth_ties`). Coverage is updated incrementally: a move changes the
-/// poses of the two path edges at the waypoint only, so only the samples near those
-/// are recounted (O(local), not O(N)).
+/// The paper's rule, per proposal: pick a waypoint, a direction in its tangent plane
+/// perpendicular to the path and a distance up to `step` r; move the waypoint there, put
+/// it back on the surface (closest point, normal of the surface) and keep the move only if
+/// the Cost on the optimiser's own samples decreases. Improvements on it (each measured
+/// with fresh samples, bench/optimise and bench/table2):
+///  - the skeleton's edges are first split to at most `max_edge` r, so the path can bend
+///    between the skeleton's waypoints;
+///  - some proposals move a whole section (a cos^2 bump over 3..13 waypoints), some move
+///    along the path, some are aimed at a sample with n != 1;
+///  - the samples are evenly spread and redrawn every `resample_every` proposals, so the
+///    path cannot fit itself to one sample set;
+///  - the objective adds `over_penalty` per count above 2 (steers towards Max <= 2), and a
+///    move that leaves it unchanged is kept when it straightens the path (`smooth_ties`);
+///  - no move may create a fold-back or a crossing (see optimise_path()).
+/// Coverage is updated incrementally (IncrementalCoverage): a move changes the poses of the
+/// path edges at the moved waypoints only, so only the samples near those are recounted
+/// (O(local), not O(N)).
 ///
 /// The optimiser's model of the dense poses: each path edge (w_j, w_j+1) gets
 /// m = max(1, ceil(|edge| / h)) poses at t = k / m, k < m, plus the segment's last
@@ -1490,24 +1500,16 @@ struct OptimiseParams {
   /// Before optimising, split path edges longer than max_edge r (new waypoints on the
   /// surface), so the path can bend between the skeleton's waypoints; 0 = keep them.
   double max_edge = 0.5;
-  /// Spacing relaxation before the stochastic search (deterministic, no samples): each
-  /// waypoint moves across the path so that the nearest other parts of the path beside
-  /// it lie `relax_spacing` r away (the width of the tool's track), or halfway between
-  /// them when there is one on each side; plus Laplacian smoothing with weight
-  /// `relax_smoothing`. Rounds of it; 0 = none.
-  int relax_iterations = 0;
-  double relax_spacing = 2.0;
-  double relax_smoothing = 0.3;
   /// Spacing of the model's dense poses relative to r; 0 = the metrics' h = min(r/10,
   /// L/2000), but at least r/20 (a short path would otherwise get very dense poses).
   double pose_spacing = 0;
   /// Draw new samples every `resample_every` proposals (0 = never): the path then
   /// cannot fit itself to one sample set (the Cost it is judged by uses other samples).
   size_t resample_every = 5000;
-  /// Two-level evaluation: a proposal is first evaluated on `screen_samples` other
-  /// samples (cheap) and only evaluated on the full set when it does not worsen their
-  /// Cost. 0 (or >= samples) = no screening.
-  size_t screen_samples = 0;
+  /// Every `hot_spot_every` sample redraws (0 = never), the points covered 3 or more
+  /// times among 4x as many fresh samples join all later sample sets: the small spots
+  /// (e.g. inside a turn of radius r) where Max > 2 are otherwise rarely sampled.
+  int hot_spot_every = 4;
   /// Fraction of proposals that move a section of the path: 2w+1 consecutive waypoints
   /// (w uniform in 1..section_max) across the path, by cos^2-weighted amounts (a bump,
   /// not a kink), so that a whole stretch of a pass can shift.
@@ -1638,7 +1640,7 @@ struct OptimiseReport {
   Index waypoints_before = 0, waypoints_after = 0;
   bool stopped_by_time = false;
   size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
-  size_t screened = 0;              ///< proposals that passed the coarse screen
+  size_t hot_spots = 0;             ///< hot-spot samples found (OptimiseParams::hot_spot_every)
   std::vector<OptimiseTrace> trace;  ///< about 50 points over the run
 };
 
@@ -1661,10 +1663,6 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
 /// Splits every path edge longer than max_length into equal parts, the new waypoints
 /// put on the surface (closest point, surface normal; facet/corner = kNone).
 Path refine_path(const Surface& surface, const Path& path, double max_length);
-
-/// The spacing relaxation of optimise_path() on its own (see OptimiseParams).
-Path relax_path_spacing(const Surface& surface, const Path& path, const Tool& tool, int iterations, double spacing,
-                        double smoothing);
 
 /// Area-uniform samples thinned to an even spread (see OptimiseParams::even_samples).
 void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out);
@@ -1689,11 +1687,19 @@ struct ResolutionParams {
   size_t samples = 5000;               ///< for the skeleton evaluations of step 1
   int finer = 1;                       ///< candidate meshes finer than the crossing
   double rel_step = 0.92;              ///< factor between candidate edge lengths
-  double trial_fraction = 0.15;        ///< of the optimiser's budget, per candidate
+  double trial_fraction = 0.1;         ///< of the optimiser's budget, per candidate
 };
+
+/// How the mesh the skeleton walks is made from the surface.
+enum class MeshSource : int {
+  remesh = 0,      ///< remesh() (of a MeshSurface's mesh, or of a fine tessellation)
+  tessellate = 1,  ///< Surface::tessellate(L) as it is (analytic surfaces)
+};
+const char* mesh_source_name(MeshSource s) noexcept;
 
 /// One edge length tried by the search.
 struct ResolutionTrial {
+  MeshSource source = MeshSource::remesh;
   double edge_length = 0;   ///< L (m)
   Index faces = 0;          ///< of the mesh at L
   double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
@@ -1713,8 +1719,16 @@ struct PlanParams {
   /// derived seed, so they are independent of each other. Same seed -> same result.
   uint64_t seed = 1;
   size_t eval_samples = 100000;   ///< N of the final, fresh evaluation
-  /// Remeshing of mesh surfaces (MeshSurface); its target edge length is set by the plan.
+  /// Remeshing (paper Step 1); its target edge length is set by the plan. A MeshSurface is
+  /// always remeshed from its own mesh. Other surfaces are remeshed from their
+  /// tessellation at edge min(L/4, r/5) (isotropic in 3-D: the saddles' own tessellation
+  /// keeps rows of equal arc length, whose triangles turn into slivers where the surface
+  /// is steep), or tessellated at L as they are (regular rows: better where the surface is
+  /// nearly flat). With a fixed edge length `source` decides; the automatic search tries
+  /// both and keeps the better (`search_both_sources`).
   RemeshParams remesh;
+  MeshSource source = MeshSource::remesh;
+  bool search_both_sources = true;
   /// Edge of the fine mesh of the target surface in PlanResult::surface_mesh, relative to
   /// r (analytic surfaces; a MeshSurface gives its own mesh).
   double surface_mesh_rel = 0.5;
@@ -1737,6 +1751,7 @@ struct PlanResult {
   EvalResult eval;           ///< fresh evaluation of `path` (N = eval_samples, eval_seed)
   EvalResult skeleton_eval;  ///< the same evaluation of `skeleton`
   double edge_length = 0;    ///< the L used (m)
+  MeshSource source = MeshSource::remesh;   ///< how the mesh was made
   std::vector<ResolutionTrial> resolution;  ///< the search's trials (empty for a fixed L)
   SkeletonInfo skeleton_info;
   OptimiseReport optimise;
@@ -1744,9 +1759,9 @@ struct PlanResult {
   uint64_t optimise_seed = 0, eval_seed = 0;  ///< the derived seeds used
 };
 
-/// surface -> mesh at edge L (Surface::tessellate for analytic surfaces; remesh() of the
-/// mesh for a MeshSurface) -> coverage skeleton (waypoints projected on the surface) ->
-/// optimise_path() -> evaluate_coverage() with eval_samples fresh samples.
+/// surface -> mesh at edge L (remesh(), see PlanParams::remesh) -> coverage skeleton
+/// (waypoints projected on the surface) -> optimise_path() -> evaluate_coverage() with
+/// eval_samples fresh samples.
 /// Deterministic for a given seed when the optimiser runs on its iteration budget (the
 /// default); a time budget (optimise.time_limit) is not.
 /// Errors: Code::invalid_argument (parameters), the stages' own errors (named), and
@@ -3888,7 +3903,7 @@ class Remesher {
   std::vector<uint32_t> stamp;
   uint32_t stamp_id = 0;
   std::vector<Vec3> acc_c, acc_n;
-  std::vector<double> acc_w;
+  std::vector<double> acc_w, acc_h;
   std::vector<Index> line_nverts;   // non-corner mesh vertices on each polyline
   struct OnLine { Index line; double t; Index v; };
   std::vector<OnLine> on_line_;
@@ -3964,7 +3979,7 @@ class Remesher {
     }
     P = in_pts;
     opp.assign(corner.size(), kNone);
-    hline.assign(corner.size(), kNone);
+    hline.resize(corner.size());
     // outgoing half-edges bucketed by source vertex (kept: the projection walks use it)
     std::vector<Index>& start = in_vstart;
     std::vector<Index>& he = in_vtris;
@@ -3972,19 +3987,25 @@ class Remesher {
     he.resize(corner.size());
     for (Index v : corner) ++start[v + 1];
     for (Index v = 0; v < nv; ++v) start[v + 1] += start[v];
+    // the targets of the bucketed half-edges, contiguous per vertex (hline is free yet)
+    std::vector<Index>& tgt = hline;
     {
       std::vector<Index>& fill = fmap_;
       fill.assign(start.begin(), start.end() - 1);
-      for (Index h = 0; h < Index(corner.size()); ++h) he[fill[corner[h]]++] = h;
+      for (Index h = 0; h < Index(corner.size()); ++h) {
+        const Index k = fill[corner[h]]++;
+        he[k] = h;
+        tgt[k] = to(h);
+      }
     }
     for (Index h = 0; h < Index(corner.size()); ++h) {
       if (opp[h] != kNone) continue;
       const Index a = corner[h], b = to(h);
-      Index twin = kNone, twins = 0, same = 0;
+      Index twin = kNone, twins = 0, same = -1;  // h itself is among a's half-edges to b
       for (Index k = start[b]; k < start[b + 1]; ++k)
-        if (to(he[k]) == a) { twin = he[k]; ++twins; }
+        if (tgt[k] == a) { twin = he[k]; ++twins; }
       for (Index k = start[a]; k < start[a + 1]; ++k)
-        if (he[k] != h && to(he[k]) == b) ++same;
+        if (tgt[k] == b) ++same;
       if (twins + same > 1 || same > 0)
         return error(Code::invalid_mesh, "remesh: edge (" + std::to_string(a) + ", " + std::to_string(b) +
                                              ") is non-manifold or inconsistently oriented (triangle " +
@@ -3995,6 +4016,7 @@ class Remesher {
         opp[h] = twin; opp[twin] = h;
       }
     }
+    hline.assign(corner.size(), kNone);
     vout.assign(size_t(nv), kNone);
     val.assign(size_t(nv), 0);
     vflag.assign(size_t(nv), 0);
@@ -4021,9 +4043,15 @@ class Remesher {
     const double pi = 3.14159265358979323846;
     const double cos_feat = feature_angle_deg > 0 ? std::cos(feature_angle_deg * pi / 180) : -2.0;
     const double cos_corner = std::cos(corner_angle_deg * pi / 180);
-    // unit face normals computed per edge: cheaper than touching a per-face array
+    // face normals computed per edge: cheaper than touching a per-face array
     auto fn = [&](Index f) {
-      return (P[corner[3 * f + 1]] - P[corner[3 * f]]).cross(P[corner[3 * f + 2]] - P[corner[3 * f]]).normalized();
+      return (P[corner[3 * f + 1]] - P[corner[3 * f]]).cross(P[corner[3 * f + 2]] - P[corner[3 * f]]);
+    };
+    // dihedral above the threshold <=> n1.n2 < cos * |n1| |n2|
+    auto sharp = [&](Index f, Index g) {
+      const Vec3 a = fn(f), b = fn(g);
+      const double d = a.dot(b);
+      return d < cos_feat * std::sqrt(a.squaredNorm() * b.squaredNorm());
     };
     // feature half-edges -> segments (one per undirected edge)
     std::vector<Index> seg_h;  // a representative half-edge per segment
@@ -4033,7 +4061,7 @@ class Remesher {
       if (o != kNone && o < h) continue;
       bool feat = false;
       if (o == kNone) { feat = true; ++rep.boundary_edges; }
-      else if (cos_feat > -2 && fn(h / 3).dot(fn(o / 3)) < cos_feat) { feat = true; ++rep.feature_edges; }
+      else if (cos_feat > -2 && sharp(h / 3, o / 3)) { feat = true; ++rep.feature_edges; }
       if (!feat) continue;
       is_feat[h] = 1;
       if (o != kNone) is_feat[o] = 1;
@@ -4564,32 +4592,51 @@ class Remesher {
     return found;
   }
   Status split_pass() {
-    for (int round = 0; round < 64; ++round) {
-      long_edges_.clear();
-      for (Index h = 0; h < Index(corner.size()); ++h) {
-        const Index o = opp[h];
-        if (o != kNone && o < h) continue;
-        const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
-        if (l2 > high2) long_edges_.push_back({l2, corner[h], to(h)});
-      }
-      if (long_edges_.empty()) break;
+    long_edges_.clear();
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      const Index o = opp[h];
+      if (o != kNone && o < h) continue;
+      const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
+      if (l2 > high2) long_edges_.push_back({l2, corner[h], to(h)});
+    }
+    for (int round = 0; round < 64 && !long_edges_.empty(); ++round) {
       std::sort(long_edges_.begin(), long_edges_.end(), [](const LongEdge& x, const LongEdge& y) {
         return x.len2 > y.len2 || (x.len2 == y.len2 && (x.a < y.a || (x.a == y.a && x.b < y.b)));
       });
       if (size_t(num_faces()) + 2 * long_edges_.size() > face_limit)
         return error(Code::budget_exceeded, "remesh: more than " + std::to_string(face_limit) +
                                                 " faces while splitting (max_faces too small for this L)");
+      // only edges at the new vertices can be long in the next round
+      next_long_.clear();
       for (const LongEdge& e : long_edges_) {
         const Index h = find_halfedge(e.a, e.b);
-        if (h != kNone) split(h);
+        if (h == kNone) continue;
+        split(h);
+        const Index m = Index(P.size()) - 1;
+        for_neighbours(m, [&](Index n) {
+          const double l2 = (P[m] - P[n]).squaredNorm();
+          if (l2 > high2) next_long_.push_back({l2, m, n});
+        });
       }
+      long_edges_.swap(next_long_);
     }
     return Status::Ok();
   }
+  std::vector<LongEdge> next_long_;
 
   // |sum of face area vectors| / sum of their norms over the fan of v: 1 on a flat fan,
   // smaller where the surface bends (tips, ridges, saddles).
-  double flatness(Index v) const {
+  double flatness(Index v) {
+    if (v < Index(flat_stamp_.size()) && flat_stamp_[v] == flat_pass_) return flat_[v];
+    if (flat_stamp_.size() < P.size()) { flat_stamp_.resize(P.size(), 0u); flat_.resize(P.size()); }
+    flat_stamp_[v] = flat_pass_;
+    return flat_[v] = fan_flatness(v);
+  }
+  // memo for one collapse pass (fans change as it goes; the estimate is good enough)
+  std::vector<uint32_t> flat_stamp_;
+  std::vector<double> flat_;
+  uint32_t flat_pass_ = 0;
+  double fan_flatness(Index v) const {
     Vec3 sum = Vec3::Zero();
     double total = 0;
     const Vec3 p = P[v];
@@ -4601,8 +4648,19 @@ class Remesher {
     return total > 0 ? sum.norm() / total : 1.0;
   }
   static constexpr double kCurvedGap = 0.03;  // flatness difference that counts as clearly more curved
+  // The two faces of h within about 11 degrees of each other: no tip or ridge here, the
+  // flatness test can be skipped.
+  bool nearly_flat_edge(Index h) const {
+    const Index o = opp[h];
+    if (o == kNone) return false;
+    auto n = [&](Index g) { return (P[corner[nxt(g)]] - P[corner[g]]).cross(P[corner[prv(g)]] - P[corner[g]]); };
+    const Vec3 a = n(h), b = n(o);
+    const double d = a.dot(b);
+    return d > 0 && d * d > 0.96 * a.squaredNorm() * b.squaredNorm();
+  }
 
   void collapse_pass() {
+    if (++flat_pass_ == 0) { std::fill(flat_stamp_.begin(), flat_stamp_.end(), 0u); flat_pass_ = 1; }
     for (Index h = 0; h < Index(corner.size()); ++h) {
       if (corner[h] == kNone) { h += 2 - h % 3; continue; }
       const Index o = opp[h];
@@ -4615,9 +4673,11 @@ class Remesher {
       // of two free vertices, a clearly more curved one (a tip, a ridge) stays put: a
       // midpoint there would shave the shape; otherwise they meet at the midpoint
       int keep = 0;  // +1: keep a, -1: keep b
-      if (free_a && free_b) {
+      if (free_a && free_b && !nearly_flat_edge(h)) {
         const double fa_ = flatness(a), fb_ = flatness(b);
         keep = fa_ + kCurvedGap < fb_ ? 1 : fb_ + kCurvedGap < fa_ ? -1 : 0;
+      }
+      if (free_a && free_b) {
         if (keep == 0) {
           Index hint = vhint[b];
           Vec3 mid = 0.5 * (P[a] + P[b]);
@@ -4717,16 +4777,21 @@ class Remesher {
     acc_c.assign(size_t(nv), Vec3::Zero());
     acc_n.assign(size_t(nv), Vec3::Zero());
     acc_w.assign(size_t(nv), 0.0);
+    acc_h.assign(size_t(nv), std::numeric_limits<double>::infinity());
     for (Index f = 0; f < nf; ++f) {
       if (face_dead(f)) continue;
       const Index i0 = corner[3 * f], i1 = corner[3 * f + 1], i2 = corner[3 * f + 2];
       const Vec3 &p0 = P[i0], &p1 = P[i1], &p2 = P[i2];
       const Vec3 n = (p1 - p0).cross(p2 - p0);
-      const double w = n.norm();
+      const double n2 = n.squaredNorm(), w = std::sqrt(n2);
       const Vec3 c = (w / 3.0) * (p0 + p1 + p2);
       acc_c[i0] += c; acc_c[i1] += c; acc_c[i2] += c;
       acc_w[i0] += w; acc_w[i1] += w; acc_w[i2] += w;
       acc_n[i0] += n; acc_n[i1] += n; acc_n[i2] += n;
+      // squared height of each corner over its opposite edge
+      acc_h[i0] = std::min(acc_h[i0], n2 / (p2 - p1).squaredNorm());
+      acc_h[i1] = std::min(acc_h[i1], n2 / (p0 - p2).squaredNorm());
+      acc_h[i2] = std::min(acc_h[i2], n2 / (p1 - p0).squaredNorm());
     }
     resample_lines();
     for (Index v = 0; v < nv; ++v) {
@@ -4740,7 +4805,9 @@ class Remesher {
       Vec3 q = old + u - acc_n[v] * (acc_n[v].dot(u) / nn);
       Index hint = vhint[v];
       if (project) q = project_walk(q, hint);
-      if (!fan_turns_less_than_60(v, q)) continue;  // would fold or twist a face: stay
+      // a move below a quarter of the smallest height of its faces turns none of them by
+      // 30 degrees or more (|dn| / |n| <= move / height); larger ones are checked
+      if (!((q - old).squaredNorm() < 0.0625 * acc_h[v]) && !fan_turns_less_than_60(v, q)) continue;
       P[v] = q;
       vhint[v] = hint;
     }
@@ -4850,7 +4917,13 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
   const ValidationReport vr = validate(in);
   if (!vr.ok()) { Status st = vr.status(); st.message = "remesh: " + st.message; return st; }
   // face budget from the area, before any work
-  const double area = in.area();
+  double area = 0;  // of the fan triangles (what remeshing covers), cheaper than Newell polygons
+  for (Index f = 0; f < in.num_faces(); ++f) {
+    const Index* fi = in.face_begin(f);
+    const Vec3& p0 = in.positions[fi[0]];
+    for (Index i = 1; i + 1 < in.face_size(f); ++i)
+      area += 0.5 * (in.positions[fi[i]] - p0).cross(in.positions[fi[i + 1]] - p0).norm();
+  }
   const double estimate = area / (std::sqrt(3.0) / 4.0 * L * L);
   if (!(estimate <= double(prm.max_faces)))
     return error(Code::budget_exceeded, "remesh: target_edge_length " + std::to_string(L) + " would give about " +
@@ -9645,13 +9718,11 @@ inline uint64_t mix_seed(uint64_t seed, uint64_t salt) {
   return z ^ (z >> 31);
 }
 
-// Incremental coverage of a path in the optimiser's model (see OptimiseParams). The
-// state is the path (positions, normals per waypoint) and n(q) per sample; poses are
-// recomputed from the waypoints when needed, never stored.
-
 }  // namespace detail
 
 // ---- IncrementalCoverage ------------------------------------------------------------
+// The state is the path (positions, normals per waypoint) and n(q) per sample; poses are
+// recomputed from the waypoints when needed, never stored.
 
 void IncrementalCoverage::init(const Path& path, const Tool& tool, const std::vector<Vec3>& samples, double h) {
   tool_ = tool;
@@ -10044,82 +10115,6 @@ inline bool segments_cross_2d(const Vec2& p0, const Vec2& p1, const Vec2& q0, co
 
 }  // namespace detail
 
-Path relax_path_spacing(const Surface& surface, const Path& in, const Tool& tool, int iterations, double spacing,
-                        double smoothing) {
-  Path path = in;
-  const Index W = path.size();
-  if (W < 3 || iterations <= 0) return path;
-  const double r = tool.radius, target = spacing * r;
-  const double reach = 1.5 * target;     // neighbours farther than this do not count
-  const double exclude = 1.3 * target;   // path parts nearer along the path are "the same part"
-  const double max_move = 0.1 * r;       // per round
-  std::vector<Index> seg(static_cast<size_t>(W));
-  for (Index s = 0; s < path.num_segments(); ++s)
-    for (Index i = path.segment_offsets[s]; i < path.segment_offsets[s + 1]; ++i) seg[i] = s;
-  std::vector<double> arc(static_cast<size_t>(W), 0.0);
-  std::vector<Vec3> P(static_cast<size_t>(W)), N(static_cast<size_t>(W)), next(static_cast<size_t>(W));
-  Eigen::AlignedBox3d bounds;
-  bounds.setEmpty();
-  for (Index i = 0; i < W; ++i) bounds.extend(path.waypoints[i].position);
-  bounds.min() -= Vec3::Constant(2 * reach);
-  bounds.max() += Vec3::Constant(2 * reach);
-  for (int it = 0; it < iterations; ++it) {
-    for (Index i = 0; i < W; ++i) {
-      P[i] = path.waypoints[i].position;
-      N[i] = path.waypoints[i].normal;
-      arc[i] = (i > 0 && seg[i] == seg[i - 1]) ? arc[i - 1] + (P[i] - P[i - 1]).norm() : 0.0;
-    }
-    detail::WaypointBuckets buckets;
-    buckets.build(P, bounds, reach);
-    for (Index i = 0; i < W; ++i) {
-      next[i] = P[i];
-      const bool end = i == 0 || i + 1 == W || seg[i - 1] != seg[i] || seg[i + 1] != seg[i];
-      if (end) continue;
-      Vec3 t = P[i + 1] - P[i - 1];
-      t -= t.dot(N[i]) * N[i];
-      if (!(t.norm() > 0)) continue;
-      t.normalize();
-      const Vec3 side = N[i].cross(t);
-      double left = std::numeric_limits<double>::infinity(), right = left;
-      buckets.for_each_near(P[i], reach, [&](Index k) {
-        if (seg[k] == seg[i] && std::abs(arc[k] - arc[i]) <= exclude) return;
-        if (N[k].dot(N[i]) < 0.3) return;  // another sheet of the surface
-        for (Index e = k - 1; e <= k; ++e) {
-          if (e < 0 || e + 1 >= W || seg[e] != seg[e + 1]) continue;
-          if (seg[e] == seg[i] && (std::abs(arc[e] - arc[i]) <= exclude || std::abs(arc[e + 1] - arc[i]) <= exclude)) continue;
-          const Vec3 a = P[e], b = P[e + 1];
-          const Vec3 ab = b - a;
-          const double l2 = ab.squaredNorm();
-          const double u = l2 > 0 ? std::max(0.0, std::min(1.0, (P[i] - a).dot(ab) / l2)) : 0.0;
-          const Vec3 v = a + u * ab - P[i];
-          const double lat = v.dot(side), lon = v.dot(t);
-          if (std::abs(lon) > 0.5 * std::abs(lat)) continue;  // not beside this waypoint
-          if (v.norm() > reach) continue;
-          if (lat > 0) left = std::min(left, lat);
-          else right = std::min(right, -lat);
-        }
-      });
-      double move = 0;
-      const bool hl = std::isfinite(left), hr = std::isfinite(right);
-      if (hl && hr) move = 0.5 * (left - right);
-      else if (hl) move = left - target;
-      else if (hr) move = target - right;
-      move = std::max(-max_move, std::min(max_move, 0.5 * move));
-      Vec3 q = P[i] + move * side;
-      // Laplacian smoothing (pulls towards the neighbours' midpoint)
-      q += smoothing * (0.5 * (P[i - 1] + P[i + 1]) - P[i]);
-      next[i] = q;
-    }
-    for (Index i = 0; i < W; ++i) {
-      if (next[i] == P[i]) continue;
-      const SurfacePoint sp = surface.closest_point(next[i]);
-      path.waypoints[i].position = sp.position;
-      path.waypoints[i].normal = sp.normal;
-    }
-  }
-  return path;
-}
-
 Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& prm, Path& out,
                      OptimiseReport* report) {
   auto t_start = std::chrono::steady_clock::now();
@@ -10139,6 +10134,7 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     return error(Code::invalid_argument, "optimise: iterations_per_waypoint must be >= 0 and finite");
   if (!(prm.along_fraction >= 0 && prm.along_fraction <= 1) || !(prm.targeted_fraction >= 0 && prm.targeted_fraction <= 1))
     return error(Code::invalid_argument, "optimise: along_fraction and targeted_fraction must lie in [0, 1]");
+  if (prm.hot_spot_every < 0) return error(Code::invalid_argument, "optimise: hot_spot_every must be >= 0");
   if (prm.over_penalty < 0 || prm.over_penalty > 1000)
     return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
   if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
@@ -10153,8 +10149,6 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   // waypoint normals: the surface's (zero normals in the input mean "the surface's")
   for (Waypoint& w : path.waypoints)
     if (!(w.normal.squaredNorm() > 0)) w.normal = surface.closest_point(w.position).normal;
-  if (prm.relax_iterations > 0)
-    path = relax_path_spacing(surface, path, tool, prm.relax_iterations, prm.relax_spacing, prm.relax_smoothing);
   const Index W = path.size();
   // dense-pose spacing as the metrics choose it for this path
   const double h = prm.pose_spacing > 0 ? prm.pose_spacing * r : std::max(r / 20, std::min(r / 10, path.length() / 2000));
@@ -10173,19 +10167,11 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
       for (size_t i = 0; i < sp.size(); ++i) out_samples[i] = sp[i].position;
     }
   };
-  std::vector<Vec3> samples;
+  std::vector<Vec3> samples, hot;
   draw(n_samples, prm.seed, samples);
-  IncrementalCoverage fc, fcc;
+  IncrementalCoverage fc;
   fc.init(path, tool, samples, h);
   if (prm.over_penalty > 0) fc.set_over_penalty(prm.over_penalty);
-  const size_t coarse_n = prm.screen_samples > 0 ? std::min(prm.screen_samples, n_samples) : 0;
-  const bool screen = coarse_n > 0 && coarse_n < n_samples;
-  if (screen) {
-    std::vector<Vec3> cs;
-    draw(coarse_n, prm.seed ^ 0x636f61727365ULL, cs);
-    fcc.init(path, tool, cs, h);
-    if (prm.over_penalty > 0) fcc.set_over_penalty(prm.over_penalty);
-  }
   OptimiseReport rep;
   rep.waypoints_before = Index(in.size());
   rep.waypoints_after = W;
@@ -10276,13 +10262,26 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     if ((it + 1) % trace_every == 0) rep.trace.push_back({it + 1, elapsed(), fc.cost()});
     if (prm.resample_every > 0 && it > 0 && it % prm.resample_every == 0) {
       // new samples: the path cannot fit itself to one sample set
-      const uint64_t es = detail::mix_seed(prm.seed, 100 + it / prm.resample_every);
-      draw(n_samples, es, samples);
-      fc.resample(samples);
-      if (screen) {
-        draw(coarse_n, es ^ 0x636f61727365ULL, samples);
-        fcc.resample(samples);
+      const size_t epoch = it / prm.resample_every;
+      const uint64_t es = detail::mix_seed(prm.seed, 100 + epoch);
+      if (prm.hot_spot_every > 0 && epoch % size_t(prm.hot_spot_every) == 0) {
+        // hot spots: points covered 3+ times among 4x as many samples; they stay in the
+        // sample sets from now on (newest first, at most samples / 8 of them)
+        std::vector<Vec3> dense;
+        draw(4 * n_samples, detail::mix_seed(prm.seed, 1000000 + epoch), dense);
+        std::vector<int> cnt;
+        if (coverage_counts(fc.poses(), tool, dense, cnt)) {
+          std::vector<Vec3> found;
+          for (size_t k = 0; k < dense.size(); ++k)
+            if (cnt[k] >= 3) found.push_back(dense[k]);
+          hot.insert(hot.begin(), found.begin(), found.end());
+          if (hot.size() > n_samples / 8) hot.resize(n_samples / 8);
+          rep.hot_spots += found.size();
+        }
       }
+      draw(n_samples, es, samples);
+      samples.insert(samples.end(), hot.begin(), hot.end());
+      fc.resample(samples);
       N = fc.num_samples();
     }
     // choose the waypoint and the direction
@@ -10356,12 +10355,6 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     for (Index e = std::max(f, m0 - 1); e < std::min(l, m1 + 1) && !bad; ++e)
       if ((at(e + 1, true) - at(e, true)).norm() > edge_cap) bad = true;
     if (bad) continue;
-    // two-level evaluation: the coarse model (fewer samples) screens the proposal first
-    if (screen) {
-      const long long devc = fcc.propose_range(m0, mc, mp.data(), mn.data());
-      if (devc > fcc.dev()) continue;
-      ++rep.screened;
-    }
     const long long dev = fc.propose_range(m0, mc, mp.data(), mn.data());
     bool accept = dev < fc.dev();
     if (!accept && dev == fc.dev() && prm.smooth_ties) {
@@ -10381,12 +10374,11 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     if (ok && crossings(true) > crossings(false)) ok = false;
     if (!ok) { ++rep.rejected_fold; continue; }
     fc.commit();
-    if (screen) fcc.commit();
     for (Index i = m0; i <= m1; ++i) buckets.move(i, mp[size_t(i - m0)]);
     ++rep.accepted;
   }
   rep.proposals = it;
-  rep.samples_tested = fc.samples_tested() + fcc.samples_tested();
+  rep.samples_tested = fc.samples_tested();
   rep.seconds = elapsed();
   rep.cost_after = fc.cost();
   rep.trace.push_back({it, rep.seconds, fc.cost()});
@@ -10403,6 +10395,14 @@ inline double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 }  // namespace detail
+
+const char* mesh_source_name(MeshSource s) noexcept {
+  switch (s) {
+    case MeshSource::remesh: return "remesh";
+    case MeshSource::tessellate: return "tessellate";
+  }
+  return "unknown";
+}
 
 uint64_t plan_optimise_seed(uint64_t seed) { return detail::mix_seed(seed, 1); }
 uint64_t plan_eval_seed(uint64_t seed) { return detail::mix_seed(seed, 2); }
@@ -10434,19 +10434,25 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   const MeshSurface* mesh_surface = dynamic_cast<const MeshSurface*>(&surface);
 
   // mesh at edge L (timed as remeshing)
-  auto make_mesh = [&](double L, Mesh& m) -> Status {
+  auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
+    RemeshParams rm = prm.remesh;
+    rm.target_edge_length = L;
     if (mesh_surface) {
-      RemeshParams rm = prm.remesh;
-      rm.target_edge_length = L;
       st = remesh(mesh_surface->mesh(), rm, m);
+    } else if (src == MeshSource::remesh) {
+      Mesh fine;
+      st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
+      if (st) st = remesh(fine, rm, m);
     } else {
       st = surface.tessellate(L, m);
     }
     res.timings.remesh += detail::seconds_since(t);
     return st;
   };
+  const MeshSource fixed_source = mesh_surface ? MeshSource::remesh : prm.source;
+  MeshSource source = fixed_source;
   SkeletonParams sp;
   sp.strategy = prm.strategy;
   sp.direction = prm.direction;
@@ -10466,9 +10472,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   size_t used_iterations = 0;
   if (L > 0) {
     if (!report("remesh", 0)) return cancelled("remesh");
-    if (Status st = make_mesh(L, mesh); !st) return st;
+    if (Status st = make_mesh(source, L, mesh); !st) return st;
   } else {
-    // step 1: bisection on U - O of the skeleton
+    // step 1: bisection on U - O of the skeleton, per mesh source
     const auto ts = std::chrono::steady_clock::now();
     EvalParams ep;
     ep.tool = tool;
@@ -10476,72 +10482,74 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     ep.seed = search_seed;
     ep.keep_samples = false;
     std::vector<ResolutionTrial> trials;
-    auto trial = [&](double rel, ResolutionTrial& t, Mesh* keep) -> Status {
+    auto trial = [&](MeshSource src, double rel, ResolutionTrial& t) -> Status {
       t = ResolutionTrial();
+      t.source = src;
       t.edge_length = rel * r;
       Mesh m;
-      if (Status st = make_mesh(t.edge_length, m); !st) return st;
+      if (Status st = make_mesh(src, t.edge_length, m); !st) return st;
       t.faces = m.num_faces();
       Path p;
       if (Status st = make_skeleton(m, p, nullptr); !st) return st;
       EvalResult e;
       if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
       t.U = e.U; t.O = e.O; t.cost = e.cost;
-      if (keep) *keep = std::move(m);
       return Status::Ok();
     };
-    double lo = rp.min_rel, hi = rp.max_rel;
-    ResolutionTrial tlo, thi;
-    if (Status st = trial(lo, tlo, nullptr); !st) return st;
-    if (Status st = trial(hi, thi, nullptr); !st) return st;
-    trials.push_back(tlo);
-    trials.push_back(thi);
-    double crossing;
-    if (tlo.U - tlo.O >= 0) crossing = lo;
-    else if (thi.U - thi.O <= 0) crossing = hi;
-    else {
-      for (int k = 0; k < rp.bisection_steps; ++k) {
-        if (!report("resolution", 0.5 * (k + 1) / rp.bisection_steps)) return cancelled("resolution");
-        const double mid = std::sqrt(lo * hi);  // geometric: L spans a ratio, not an interval
-        ResolutionTrial tm;
-        if (Status st = trial(mid, tm, nullptr); !st) return st;
-        trials.push_back(tm);
-        if (tm.U - tm.O < 0) { lo = mid; tlo = tm; } else { hi = mid; thi = tm; }
+    std::vector<MeshSource> sources{fixed_source};
+    if (!mesh_surface && prm.search_both_sources)
+      sources = {MeshSource::remesh, MeshSource::tessellate};
+    std::vector<ResolutionTrial> cands;
+    for (size_t si = 0; si < sources.size(); ++si) {
+      const MeshSource src = sources[si];
+      double lo = rp.min_rel, hi = rp.max_rel;
+      ResolutionTrial tlo, thi;
+      if (Status st = trial(src, lo, tlo); !st) return st;
+      if (Status st = trial(src, hi, thi); !st) return st;
+      trials.push_back(tlo);
+      trials.push_back(thi);
+      double crossing;
+      if (tlo.U - tlo.O >= 0) crossing = lo;
+      else if (thi.U - thi.O <= 0) crossing = hi;
+      else {
+        for (int k = 0; k < rp.bisection_steps; ++k) {
+          if (!report("resolution", 0.5 * (double(si) + double(k + 1) / rp.bisection_steps) / double(sources.size())))
+            return cancelled("resolution");
+          const double mid = std::sqrt(lo * hi);  // geometric: L spans a ratio, not an interval
+          ResolutionTrial tm;
+          if (Status st = trial(src, mid, tm); !st) return st;
+          trials.push_back(tm);
+          if (tm.U - tm.O < 0) { lo = mid; tlo = tm; } else { hi = mid; thi = tm; }
+        }
+        // the side nearer to U = O
+        crossing = std::abs(tlo.U - tlo.O) <= std::abs(thi.U - thi.O) ? lo : hi;
       }
-      // the side nearer to U = O
-      crossing = std::abs(tlo.U - tlo.O) <= std::abs(thi.U - thi.O) ? lo : hi;
-    }
-    // step 2: candidates (distinct meshes) at the crossing and finer, short optimisations
-    std::vector<double> cands;
-    std::vector<Index> faces_seen;
-    double rel = crossing;
-    for (int c = 0; c <= rp.finer && rel >= rp.min_rel * 0.999; ) {
-      ResolutionTrial t;
-      Mesh m;
-      if (Status st = trial(rel, t, &m); !st) return st;
-      if (std::find(faces_seen.begin(), faces_seen.end(), t.faces) == faces_seen.end()) {
-        faces_seen.push_back(t.faces);
-        trials.push_back(t);
-        cands.push_back(rel);
-        ++c;
+      // step 2 candidates: distinct meshes at the crossing and finer
+      std::vector<Index> faces_seen;
+      double rel = crossing;
+      for (int c = 0; c <= rp.finer && rel >= rp.min_rel * 0.999;) {
+        ResolutionTrial t;
+        if (Status st = trial(src, rel, t); !st) return st;
+        if (std::find(faces_seen.begin(), faces_seen.end(), t.faces) == faces_seen.end()) {
+          faces_seen.push_back(t.faces);
+          cands.push_back(t);
+          ++c;
+        }
+        rel *= rp.rel_step;
       }
-      rel *= rp.rel_step;
-      if (rel < rp.min_rel) break;
     }
     // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
     const bool auto_budget = prm.optimise.iterations == 0;
     const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
     const bool run_trials = auto_budget ? rp.trial_fraction * prm.optimise.iterations_per_waypoint >= 1 : trial_budget > 0;
     double best_cost = std::numeric_limits<double>::infinity();
-    Index best = kNone;
-    if (cands.size() == 1 || !run_trials) {
-      best = Index(trials.size() - cands.size());
-    } else {
+    size_t best = 0;
+    if (cands.size() > 1 && run_trials) {
       for (size_t c = 0; c < cands.size(); ++c) {
-        if (!report("resolution", 0.5 + 0.5 * double(c) / cands.size())) return cancelled("resolution");
-        ResolutionTrial& t = trials[trials.size() - cands.size() + c];
+        if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
+        ResolutionTrial& t = cands[c];
         Mesh m;
-        if (Status st = make_mesh(t.edge_length, m); !st) return st;
+        if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
         Path p, o;
         if (Status st = make_skeleton(m, p, nullptr); !st) return st;
         OptimiseParams top = op;
@@ -10550,26 +10558,27 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
         top.progress = nullptr;
         OptimiseReport orep;
-        const auto to = std::chrono::steady_clock::now();
         if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
-        res.timings.optimise += detail::seconds_since(to);
         t.optimised_cost = orep.cost_after;
         if (orep.cost_after < best_cost) {
           used_iterations = orep.proposals;  // of the winner, whose path continues
           best_cost = orep.cost_after;
-          best = Index(trials.size() - cands.size() + c);
+          best = c;
           start = std::move(o);
         }
       }
     }
-    L = trials[best].edge_length;
+    L = cands[best].edge_length;
+    source = cands[best].source;
+    for (const ResolutionTrial& t : cands) trials.push_back(t);
     res.resolution = trials;
     // the search's own remeshing, skeletons and short optimisations count as "resolution"
     res.timings.resolution = detail::seconds_since(ts);
     res.timings.remesh = res.timings.skeleton = res.timings.optimise = 0;
-    if (Status st = make_mesh(L, mesh); !st) return st;
+    if (Status st = make_mesh(source, L, mesh); !st) return st;
   }
   res.edge_length = L;
+  res.source = source;
   // subdivision (timed for the record; the skeleton walks the sub-facets implicitly)
   {
     const auto t = std::chrono::steady_clock::now();
@@ -10589,7 +10598,6 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       fop.iterations_per_waypoint = (1 - rp.trial_fraction) * op.iterations_per_waypoint;
     }
     if (op.time_limit > 0) fop.time_limit = std::max(0.0, op.time_limit - res.timings.optimise);
-    if (!start.waypoints.empty()) fop.relax_iterations = 0;  // done in the trial
     fop.progress = [&](const char* stage, double f) { return report(stage, f); };
     if (!report("optimise", 0)) return cancelled("optimise");
     const auto to = std::chrono::steady_clock::now();

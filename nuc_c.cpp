@@ -18,21 +18,21 @@ static_assert(int(nuc::ProblemKind::too_large) == NUC_PROBLEM_TOO_LARGE &&
                   int(nuc::ProblemKind::inconsistent_orientation) == NUC_PROBLEM_INCONSISTENT_ORIENTATION &&
                   int(nuc::ProblemKind::bad_index) == NUC_PROBLEM_BAD_INDEX,
               "nuc::ProblemKind and nuc_problem_kind disagree");
-static_assert(int(nuc::SkeletonStrategy::breadth_first) == NUC_STRATEGY_BREADTH_FIRST, "strategy values disagree");
+static_assert(int(nuc::SkeletonStrategy::breadth_first) == NUC_STRATEGY_BREADTH_FIRST &&
+                  int(nuc::SkeletonStrategy::aligned) == NUC_STRATEGY_ALIGNED,
+              "strategy values disagree");
 
 struct nuc_mesh {
   nuc::Mesh mesh;
   std::string last_error;
   std::string report;
 };
-// @@stages-struct begin
 struct nuc_surface {
   std::shared_ptr<const nuc::Surface> surface;        // immutable once set
   std::shared_ptr<const nuc::BSplineSurface> bspline; // the same object when it is a B-spline
   std::string name;
   std::string last_error;
 };
-// @@stages-struct end
 struct nuc_path {
   nuc::Path path;
   std::string last_error;
@@ -453,6 +453,7 @@ void nuc_skeleton_params_default(nuc_skeleton_params* p) {
   p->strategy = NUC_STRATEGY_PAPER;
   p->start_facet = -1;
   p->surface = NULL;
+  p->direction[0] = p->direction[1] = p->direction[2] = 0;
 }
 
 nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path* out) {
@@ -469,7 +470,8 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
       std::memcpy(&p, params, std::min<size_t>(params->struct_size, sizeof p));
     }
     nuc::SkeletonParams sp;
-    if (p.strategy != NUC_STRATEGY_PAPER && p.strategy != NUC_STRATEGY_BREADTH_FIRST) {
+    if (p.strategy != NUC_STRATEGY_PAPER && p.strategy != NUC_STRATEGY_BREADTH_FIRST &&
+        p.strategy != NUC_STRATEGY_ALIGNED) {
       m->last_error = "unknown skeleton strategy " + std::to_string(p.strategy);
       return NUC_ERROR_INVALID_ARGUMENT;
     }
@@ -480,6 +482,11 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
       return NUC_ERROR_INVALID_ARGUMENT;
     }
     sp.surface = p.surface ? p.surface->surface.get() : nullptr;
+    sp.direction = nuc::Vec3(p.direction[0], p.direction[1], p.direction[2]);
+    if (!nuc::finite3(sp.direction)) {
+      m->last_error = "nuc_skeleton_params.direction is not finite";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
     if (p.start_facet < -1) {
       m->last_error = "start_facet " + std::to_string(p.start_facet) + " is negative (use -1 for automatic)";
       return NUC_ERROR_INVALID_ARGUMENT;
@@ -491,7 +498,6 @@ nuc_status nuc_skeleton(nuc_mesh* m, const nuc_skeleton_params* params, nuc_path
   });
 }
 
-// @@stages begin
 }  // extern "C"
 
 
@@ -533,6 +539,30 @@ bool write_result(R* out, R& r, std::string& err, const char* type) {
 nuc::ProgressFn progress_of(nuc_progress_fn fn, void* user) {
   if (!fn) return nuc::ProgressFn();
   return [fn, user](const char* stage, double fraction) { return fn(user, stage, fraction) == 0; };
+}
+
+void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
+  op.iterations = size_t(p.iterations);
+  op.iterations_per_waypoint = p.iterations_per_waypoint;
+  op.time_limit = p.time_limit;
+  op.samples = size_t(p.samples);
+  op.samples_per_disc = p.samples_per_disc;
+  op.min_samples = size_t(p.min_samples);
+  op.max_samples = size_t(p.max_samples);
+  op.seed = p.seed;
+  op.step = p.step;
+  op.max_edge = p.max_edge;
+  op.pose_spacing = p.pose_spacing;
+  op.resample_every = size_t(p.resample_every);
+  op.section_fraction = p.section_fraction;
+  op.section_max = p.section_max;
+  op.over_penalty = p.over_penalty;
+  op.along_fraction = p.along_fraction;
+  op.targeted_fraction = p.targeted_fraction;
+  op.smooth_ties = p.smooth_ties != 0;
+  op.fold_angle_deg = p.fold_angle_deg;
+  op.progress_every = size_t(p.progress_every);
+  op.even_samples = p.even_samples != 0;
 }
 
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
@@ -1032,5 +1062,178 @@ nuc_status nuc_baseline(const nuc_surface* s, const nuc_baseline_params* params,
     return NUC_OK;
   });
 }
-// @@stages end
+
+// ---- optimiser ----------------------------------------------------------------------
+void nuc_optimise_params_default(nuc_optimise_params* p) {
+  if (!p) return;
+  const nuc::OptimiseParams d;
+  const nuc::Tool t;
+  std::memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->tool_radius = t.radius;
+  p->tool_depth = t.depth;
+  p->iterations = d.iterations;
+  p->iterations_per_waypoint = d.iterations_per_waypoint;
+  p->time_limit = d.time_limit;
+  p->samples = d.samples;
+  p->samples_per_disc = d.samples_per_disc;
+  p->min_samples = d.min_samples;
+  p->max_samples = d.max_samples;
+  p->seed = d.seed;
+  p->step = d.step;
+  p->max_edge = d.max_edge;
+  p->pose_spacing = d.pose_spacing;
+  p->resample_every = d.resample_every;
+  p->section_fraction = d.section_fraction;
+  p->section_max = d.section_max;
+  p->over_penalty = d.over_penalty;
+  p->along_fraction = d.along_fraction;
+  p->targeted_fraction = d.targeted_fraction;
+  p->smooth_ties = d.smooth_ties;
+  p->fold_angle_deg = d.fold_angle_deg;
+  p->progress_every = d.progress_every;
+  p->even_samples = d.even_samples;
+}
+
+nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise_params* params, nuc_path* out,
+                        nuc_optimise_report* report) {
+  if (!path) return NUC_ERROR_NULL_POINTER;
+  if (!s) return fail(path->last_error, NUC_ERROR_NULL_POINTER, "null surface");
+  if (!out) return fail(path->last_error, NUC_ERROR_NULL_POINTER, "null output path");
+  return guard(&path->last_error, [&] {
+    if (!s->surface) { path->last_error = "empty surface"; return NUC_ERROR_INVALID_ARGUMENT; }
+    nuc_optimise_params p;
+    if (!read_params(params, p, nuc_optimise_params_default, path->last_error, "nuc_optimise_params"))
+      return NUC_ERROR_INVALID_ARGUMENT;
+    if (report && (report->struct_size < sizeof(uint32_t) || report->struct_size > 65536)) {
+      path->last_error = "nuc_optimise_report.struct_size must be set to sizeof(nuc_optimise_report)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::Tool tool;
+    tool.radius = p.tool_radius;
+    tool.depth = p.tool_depth;
+    nuc::OptimiseParams op;
+    fill_optimise(p, op);
+    op.progress = progress_of(p.progress, p.progress_user);
+    nuc::Path result;
+    nuc::OptimiseReport rep;
+    const nuc::Status st = nuc::optimise_path(*s->surface, path->path, tool, op, result, &rep);
+    if (!st.ok() && st.code != nuc::Code::cancelled) return record(&path->last_error, st);
+    nuc_optimise_report r;
+    std::memset(&r, 0, sizeof r);
+    r.proposals = rep.proposals; r.accepted = rep.accepted; r.rejected_fold = rep.rejected_fold;
+    r.samples_tested = rep.samples_tested; r.seconds = rep.seconds;
+    r.cost_before = rep.cost_before; r.cost_after = rep.cost_after;
+    r.waypoints_before = rep.waypoints_before; r.waypoints_after = rep.waypoints_after;
+    r.stopped_by_time = rep.stopped_by_time ? 1 : 0;
+    std::string scratch;
+    write_result(report, r, scratch, "nuc_optimise_report");
+    out->path = std::move(result);  // on cancel: the path as optimised so far
+    if (out != path) out->last_error.clear();
+    return record(&path->last_error, st);
+  });
+}
+
+// ---- plan -----------------------------------------------------------------------------
+void nuc_plan_params_default(nuc_plan_params* p) {
+  if (!p) return;
+  const nuc::PlanParams d;
+  std::memset(p, 0, sizeof *p);
+  p->struct_size = sizeof *p;
+  p->tool_radius = d.tool.radius;
+  p->tool_depth = d.tool.depth;
+  p->edge_length = d.edge_length;
+  p->strategy = int32_t(d.strategy);
+  for (int k = 0; k < 3; ++k) p->direction[k] = d.direction[k];
+  p->seed = d.seed;
+  p->eval_samples = d.eval_samples;
+  p->resolution_min_rel = d.resolution.min_rel;
+  p->resolution_max_rel = d.resolution.max_rel;
+  p->resolution_bisection_steps = d.resolution.bisection_steps;
+  p->resolution_finer = d.resolution.finer;
+  p->resolution_samples = d.resolution.samples;
+  p->resolution_rel_step = d.resolution.rel_step;
+  p->resolution_trial_fraction = d.resolution.trial_fraction;
+  p->surface_mesh_rel = d.surface_mesh_rel;
+}
+
+
+nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_path* out, nuc_plan_result* result,
+                    nuc_path* out_skeleton, nuc_mesh* out_mesh) {
+  if (!out) return NUC_ERROR_NULL_POINTER;
+  if (!s) return fail(out->last_error, NUC_ERROR_NULL_POINTER, "null surface");
+  return guard(&out->last_error, [&] {
+    if (!s->surface) { out->last_error = "empty surface"; return NUC_ERROR_INVALID_ARGUMENT; }
+    nuc_plan_params p;
+    if (!read_params(params, p, nuc_plan_params_default, out->last_error, "nuc_plan_params"))
+      return NUC_ERROR_INVALID_ARGUMENT;
+    if (result && (result->struct_size < sizeof(uint32_t) || result->struct_size > 65536)) {
+      out->last_error = "nuc_plan_result.struct_size must be set to sizeof(nuc_plan_result)";
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    if (p.strategy < NUC_STRATEGY_PAPER || p.strategy > NUC_STRATEGY_ALIGNED) {
+      out->last_error = "unknown skeleton strategy " + std::to_string(p.strategy);
+      return NUC_ERROR_INVALID_ARGUMENT;
+    }
+    nuc::PlanParams pp;
+    pp.tool.radius = p.tool_radius;
+    pp.tool.depth = p.tool_depth;
+    pp.edge_length = p.edge_length;
+    pp.strategy = static_cast<nuc::SkeletonStrategy>(p.strategy);
+    pp.direction = nuc::Vec3(p.direction[0], p.direction[1], p.direction[2]);
+    pp.seed = p.seed;
+    pp.eval_samples = size_t(p.eval_samples);
+    pp.resolution.min_rel = p.resolution_min_rel;
+    pp.resolution.max_rel = p.resolution_max_rel;
+    pp.resolution.bisection_steps = p.resolution_bisection_steps;
+    pp.resolution.finer = p.resolution_finer;
+    pp.resolution.samples = size_t(p.resolution_samples);
+    pp.resolution.rel_step = p.resolution_rel_step;
+    pp.resolution.trial_fraction = p.resolution_trial_fraction;
+    pp.surface_mesh_rel = p.surface_mesh_rel;
+    if (p.optimise) {
+      nuc_optimise_params op;
+      if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))
+        return NUC_ERROR_INVALID_ARGUMENT;
+      fill_optimise(op, pp.optimise);
+    }
+    if (p.remesh) {
+      nuc_remesh_params rp;
+      if (!read_params(p.remesh, rp, nuc_remesh_params_default, out->last_error, "nuc_remesh_params"))
+        return NUC_ERROR_INVALID_ARGUMENT;
+      pp.remesh.iterations = rp.iterations;
+      pp.remesh.feature_angle_deg = rp.feature_angle_deg;
+      pp.remesh.corner_angle_deg = rp.corner_angle_deg;
+      pp.remesh.project = rp.project != 0;
+      pp.remesh.max_faces = size_t(std::min<uint64_t>(rp.max_faces, std::numeric_limits<size_t>::max()));
+    }
+    pp.progress = progress_of(p.progress, p.progress_user);
+    nuc::PlanResult pr;
+    const nuc::Status st = nuc::plan_path(*s->surface, pp, pr);
+    if (!st.ok()) return record(&out->last_error, st);
+    nuc_plan_result r;
+    std::memset(&r, 0, sizeof r);
+    r.edge_length = pr.edge_length;
+    r.uncovered = pr.eval.U; r.covered_once = pr.eval.C; r.overlapped = pr.eval.O; r.cost = pr.eval.cost;
+    r.length = pr.eval.length; r.turning = pr.eval.turning; r.max_count = pr.eval.max_count;
+    r.skeleton_uncovered = pr.skeleton_eval.U; r.skeleton_covered_once = pr.skeleton_eval.C;
+    r.skeleton_overlapped = pr.skeleton_eval.O; r.skeleton_cost = pr.skeleton_eval.cost;
+    r.skeleton_length = pr.skeleton_eval.length; r.skeleton_turning = pr.skeleton_eval.turning;
+    r.skeleton_max_count = pr.skeleton_eval.max_count;
+    r.mesh_faces = pr.mesh.num_faces();
+    r.resolution_trials = int32_t(pr.resolution.size());
+    r.optimise_proposals = pr.optimise.proposals; r.optimise_accepted = pr.optimise.accepted;
+    r.optimise_cost_before = pr.optimise.cost_before; r.optimise_cost_after = pr.optimise.cost_after;
+    r.time_resolution = pr.timings.resolution; r.time_remesh = pr.timings.remesh;
+    r.time_subdivide = pr.timings.subdivide; r.time_skeleton = pr.timings.skeleton;
+    r.time_optimise = pr.timings.optimise; r.time_evaluate = pr.timings.evaluate; r.time_total = pr.timings.total;
+    r.optimise_seed = pr.optimise_seed; r.eval_seed = pr.eval_seed;
+    write_result(result, r, out->last_error, "nuc_plan_result");
+    if (out_skeleton) { out_skeleton->path = std::move(pr.skeleton); out_skeleton->last_error.clear(); }
+    if (out_mesh) { out_mesh->mesh = std::move(pr.mesh); out_mesh->last_error.clear(); }
+    out->path = std::move(pr.path);
+    out->last_error.clear();
+    return NUC_OK;
+  });
+}
 }  // extern "C"

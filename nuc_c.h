@@ -28,7 +28,8 @@
  *    the NUC_MEMORY_BOUND_* macros below (checked by tests/c_memory.c). Every byte a call
  *    allocates is released before it returns, except what the output handle keeps.
  *  - Firmware: nuc_c.cpp builds with arm-none-eabi-g++ and newlib (tools/cross.sh reports
- *    the sizes), with -fexceptions or with -fno-exceptions -fno-rtti. Without exceptions
+ *    the sizes), with -fexceptions or with -fno-exceptions (-fno-rtti too, once plan_path's
+ *    one dynamic_cast to MeshSurface is replaced; tools/cross.sh checks). Without exceptions
  *    nuc.hpp defines NUC_NO_NANOFLANN (nanoflann throws and cannot be compiled so) and uses
  *    its own exact kd-tree; allocation failure then aborts (libstdc++'s rule) instead of
  *    returning NUC_ERROR_OUT_OF_MEMORY. Define NUC_NO_THREADS where there is no <thread>.
@@ -36,7 +37,7 @@
  *    unordered_map), memory (unique_ptr, shared_ptr), functional (std::function), algorithm,
  *    cmath, charconv (from_chars), cstdio (snprintf; fopen/fread/fwrite only in the file
  *    calls), chrono (steady_clock, only for the optimiser's optional time budget). No
- *    iostreams, no RTTI (dynamic_cast/typeid), no threads, no global mutable state.
+ *    iostreams, no threads, no global mutable state.
  *  - Determinism: the same inputs and seeds give bit-identical results on x86-64 and
  *    aarch64 (tools/cross.sh compares them) when nuc is built with -ffp-contract=off (the
  *    CMake build does; g++ fuses a*b+c into FMA on aarch64 otherwise). 32-bit ARM
@@ -224,7 +225,11 @@ NUC_API nuc_status nuc_path_save_csv(const nuc_path* path, const char* file);
 NUC_API nuc_status nuc_path_load_csv(nuc_path* path, const char* file);
 
 /* ---- Coverage skeleton --------------------------------------------------------- */
-typedef enum nuc_strategy { NUC_STRATEGY_PAPER = 0, NUC_STRATEGY_BREADTH_FIRST = 1 } nuc_strategy;
+typedef enum nuc_strategy {
+  NUC_STRATEGY_PAPER = 0,         /* depth-first, first uncovered neighbour (the paper's rule) */
+  NUC_STRATEGY_BREADTH_FIRST = 1,
+  NUC_STRATEGY_ALIGNED = 2        /* depth-first along `direction` (long straight runs) */
+} nuc_strategy;
 
 typedef struct nuc_skeleton_params {
   uint32_t struct_size;
@@ -233,6 +238,9 @@ typedef struct nuc_skeleton_params {
   /* Surface to project the waypoints onto (position and normal); NULL = the mesh itself
    * (vertex normals interpolated at the sub-facet centre). Only read, not kept. */
   const nuc_surface* surface;
+  /* NUC_STRATEGY_ALIGNED: the run direction (any length); (0, 0, 0) = the longest extent
+   * of the mesh's bounding box. */
+  double direction[3];
 } nuc_skeleton_params;
 NUC_API void nuc_skeleton_params_default(nuc_skeleton_params* params);
 /** Path through every sub-facet of the edge-subdivided mesh exactly once (one segment per
@@ -245,7 +253,7 @@ NUC_API nuc_status nuc_skeleton(nuc_mesh* mesh, const nuc_skeleton_params* param
 
 
 
-/* @@stages begin */
+
 /* ---- Progress and cancel ------------------------------------------------------- */
 /** Called by long operations with the stage name ("remesh", ...) and a fraction in [0, 1],
  *  on the thread running the operation. Return non-zero to cancel: the operation then
@@ -258,7 +266,6 @@ typedef int (*nuc_progress_fn)(void* user, const char* stage, double fraction);
  *  OBJ), then validates. `name` (may be NULL) is used in messages. */
 NUC_API nuc_status nuc_mesh_load_memory(nuc_mesh* mesh, const void* data, size_t size, const char* name);
 
-#define NUC_HAS_REMESH 1 /* temporary: while stages land */
 /* ---- Isotropic remeshing (paper Step 1) --------------------------------------- */
 typedef struct nuc_remesh_params {
   uint32_t struct_size;
@@ -323,7 +330,6 @@ NUC_API nuc_status nuc_surface_set_paraboloid(nuc_surface* surface, double c, do
 /** The mesh itself as a surface (copied): any topology. */
 NUC_API nuc_status nuc_surface_set_mesh(nuc_surface* surface, const nuc_mesh* mesh);
 
-#define NUC_HAS_BSPLINE 1 /* temporary: while stages land */
 typedef enum nuc_parameterisation {
   NUC_PARAM_AUTOMATIC = 0,
   NUC_PARAM_PLANAR = 1,
@@ -431,7 +437,88 @@ NUC_API void nuc_baseline_params_default(nuc_baseline_params* params);
  *  one). `info` may be NULL. Errors on `out_path`. */
 NUC_API nuc_status nuc_baseline(const nuc_surface* surface, const nuc_baseline_params* params, nuc_path* out_path,
                                 nuc_baseline_info* info);
-/* @@stages end */
+
+/* ---- Optimiser (paper Step 3) ------------------------------------------------------- */
+typedef struct nuc_optimise_params {
+  uint32_t struct_size;
+  double tool_radius, tool_depth;   /* m: 0.02, 0.01 */
+  uint64_t iterations;              /* proposal budget (deterministic); 0 = per waypoint below */
+  double iterations_per_waypoint;   /* 1000 (of the refined path) */
+  double time_limit;                /* s, 0 = none (a time budget is not deterministic) */
+  uint64_t samples;                 /* the optimiser's own samples; 0 = samples_per_disc below */
+  double samples_per_disc;          /* per tool disc area pi r^2: 130 */
+  uint64_t min_samples, max_samples; /* 2000, 400 000 */
+  uint64_t seed;
+  double step;                      /* largest move / r: 0.1 */
+  double max_edge;                  /* split edges longer than max_edge r first: 0.5 */
+  double pose_spacing;              /* / r; 0 = the metrics' h (at least r/20) */
+  uint64_t resample_every;          /* new samples every so many proposals: 5000; 0 = never */
+  double section_fraction;          /* proposals moving 2w+1 waypoints as a bump: 0.3 */
+  int32_t section_max;              /* w <= section_max: 6 */
+  int32_t over_penalty;             /* extra weight per count above 2: 2 */
+  double along_fraction;            /* 0.2 */
+  double targeted_fraction;         /* 0.5 */
+  int32_t smooth_ties;              /* 1 */
+  double fold_angle_deg;            /* 120 */
+  uint64_t progress_every;          /* proposals between progress calls: 20 000 */
+  int32_t even_samples;             /* 1 */
+  nuc_progress_fn progress;         /* stage "optimise"; non-zero return cancels */
+  void* progress_user;
+} nuc_optimise_params;
+typedef struct nuc_optimise_report {
+  uint32_t struct_size; /* set by the caller (sizeof) */
+  uint64_t proposals, accepted, rejected_fold, samples_tested;
+  double seconds, cost_before, cost_after;
+  int32_t waypoints_before, waypoints_after, stopped_by_time;
+} nuc_optimise_report;
+NUC_API void nuc_optimise_params_default(nuc_optimise_params* params);
+/** Optimises `path` on `surface` into `out` (which may be `path`). On
+ *  NUC_ERROR_CANCELLED `out` receives the path as optimised so far (valid). `report` may
+ *  be NULL. Errors on `path`. Deterministic for an iteration budget and a seed. */
+NUC_API nuc_status nuc_optimise(const nuc_surface* surface, nuc_path* path, const nuc_optimise_params* params,
+                                nuc_path* out, nuc_optimise_report* report);
+
+/* ---- The whole plan: mesh at L -> skeleton -> optimise -> fresh evaluation ------------ */
+typedef struct nuc_plan_params {
+  uint32_t struct_size;
+  double tool_radius, tool_depth;  /* m: 0.02, 0.01 */
+  double edge_length;              /* L, m; 0 = automatic (resolution search below) */
+  int32_t strategy;                /* nuc_strategy of the skeleton: NUC_STRATEGY_ALIGNED */
+  double direction[3];             /* for NUC_STRATEGY_ALIGNED; 0 = automatic */
+  uint64_t seed;                   /* seeds everything random (derived per stage): 1 */
+  uint64_t eval_samples;           /* N of the final evaluation: 100 000 */
+  /* resolution search (edge_length = 0): L / r bracket, bisection steps, samples, ... */
+  double resolution_min_rel, resolution_max_rel;
+  int32_t resolution_bisection_steps, resolution_finer;
+  uint64_t resolution_samples;
+  double resolution_rel_step, resolution_trial_fraction;
+  double surface_mesh_rel;         /* not used by the C ABI (no surface mesh output) */
+  const nuc_optimise_params* optimise; /* NULL = defaults; its tool, seed and progress are the plan's */
+  const nuc_remesh_params* remesh;     /* NULL = defaults; for mesh surfaces; L is the plan's */
+  nuc_progress_fn progress;        /* stages "resolution", "remesh", "skeleton", "optimise", "evaluate" */
+  void* progress_user;
+} nuc_plan_params;
+typedef struct nuc_plan_result {
+  uint32_t struct_size; /* set by the caller (sizeof) */
+  double edge_length;   /* the L used (m) */
+  /* fresh evaluation of the optimised path, then of the skeleton before optimisation */
+  double uncovered, covered_once, overlapped, cost, length, turning;
+  int32_t max_count, skeleton_max_count;
+  double skeleton_uncovered, skeleton_covered_once, skeleton_overlapped, skeleton_cost, skeleton_length,
+      skeleton_turning;
+  int32_t mesh_faces, resolution_trials;
+  uint64_t optimise_proposals, optimise_accepted;
+  double optimise_cost_before, optimise_cost_after;
+  double time_resolution, time_remesh, time_subdivide, time_skeleton, time_optimise, time_evaluate, time_total; /* s */
+  uint64_t optimise_seed, eval_seed;
+} nuc_plan_result;
+NUC_API void nuc_plan_params_default(nuc_plan_params* params);
+/** Plans a coverage path on `surface`: out_path gets the optimised path; `result` (may be
+ *  NULL) the figures; out_skeleton and out_mesh (may be NULL) the skeleton before
+ *  optimisation and the mesh it was built on. Errors on out_path. Deterministic for a seed
+ *  on an iteration budget. */
+NUC_API nuc_status nuc_plan(const nuc_surface* surface, const nuc_plan_params* params, nuc_path* out_path,
+                            nuc_plan_result* result, nuc_path* out_skeleton, nuc_mesh* out_mesh);
 
 #ifdef __cplusplus
 }

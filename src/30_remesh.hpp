@@ -129,7 +129,7 @@ class Remesher {
   std::vector<uint32_t> stamp;
   uint32_t stamp_id = 0;
   std::vector<Vec3> acc_c, acc_n;
-  std::vector<double> acc_w;
+  std::vector<double> acc_w, acc_h;
   std::vector<Index> line_nverts;   // non-corner mesh vertices on each polyline
   struct OnLine { Index line; double t; Index v; };
   std::vector<OnLine> on_line_;
@@ -205,7 +205,7 @@ class Remesher {
     }
     P = in_pts;
     opp.assign(corner.size(), kNone);
-    hline.assign(corner.size(), kNone);
+    hline.resize(corner.size());
     // outgoing half-edges bucketed by source vertex (kept: the projection walks use it)
     std::vector<Index>& start = in_vstart;
     std::vector<Index>& he = in_vtris;
@@ -213,19 +213,25 @@ class Remesher {
     he.resize(corner.size());
     for (Index v : corner) ++start[v + 1];
     for (Index v = 0; v < nv; ++v) start[v + 1] += start[v];
+    // the targets of the bucketed half-edges, contiguous per vertex (hline is free yet)
+    std::vector<Index>& tgt = hline;
     {
       std::vector<Index>& fill = fmap_;
       fill.assign(start.begin(), start.end() - 1);
-      for (Index h = 0; h < Index(corner.size()); ++h) he[fill[corner[h]]++] = h;
+      for (Index h = 0; h < Index(corner.size()); ++h) {
+        const Index k = fill[corner[h]]++;
+        he[k] = h;
+        tgt[k] = to(h);
+      }
     }
     for (Index h = 0; h < Index(corner.size()); ++h) {
       if (opp[h] != kNone) continue;
       const Index a = corner[h], b = to(h);
-      Index twin = kNone, twins = 0, same = 0;
+      Index twin = kNone, twins = 0, same = -1;  // h itself is among a's half-edges to b
       for (Index k = start[b]; k < start[b + 1]; ++k)
-        if (to(he[k]) == a) { twin = he[k]; ++twins; }
+        if (tgt[k] == a) { twin = he[k]; ++twins; }
       for (Index k = start[a]; k < start[a + 1]; ++k)
-        if (he[k] != h && to(he[k]) == b) ++same;
+        if (tgt[k] == b) ++same;
       if (twins + same > 1 || same > 0)
         return error(Code::invalid_mesh, "remesh: edge (" + std::to_string(a) + ", " + std::to_string(b) +
                                              ") is non-manifold or inconsistently oriented (triangle " +
@@ -236,6 +242,7 @@ class Remesher {
         opp[h] = twin; opp[twin] = h;
       }
     }
+    hline.assign(corner.size(), kNone);
     vout.assign(size_t(nv), kNone);
     val.assign(size_t(nv), 0);
     vflag.assign(size_t(nv), 0);
@@ -262,9 +269,15 @@ class Remesher {
     const double pi = 3.14159265358979323846;
     const double cos_feat = feature_angle_deg > 0 ? std::cos(feature_angle_deg * pi / 180) : -2.0;
     const double cos_corner = std::cos(corner_angle_deg * pi / 180);
-    // unit face normals computed per edge: cheaper than touching a per-face array
+    // face normals computed per edge: cheaper than touching a per-face array
     auto fn = [&](Index f) {
-      return (P[corner[3 * f + 1]] - P[corner[3 * f]]).cross(P[corner[3 * f + 2]] - P[corner[3 * f]]).normalized();
+      return (P[corner[3 * f + 1]] - P[corner[3 * f]]).cross(P[corner[3 * f + 2]] - P[corner[3 * f]]);
+    };
+    // dihedral above the threshold <=> n1.n2 < cos * |n1| |n2|
+    auto sharp = [&](Index f, Index g) {
+      const Vec3 a = fn(f), b = fn(g);
+      const double d = a.dot(b);
+      return d < cos_feat * std::sqrt(a.squaredNorm() * b.squaredNorm());
     };
     // feature half-edges -> segments (one per undirected edge)
     std::vector<Index> seg_h;  // a representative half-edge per segment
@@ -274,7 +287,7 @@ class Remesher {
       if (o != kNone && o < h) continue;
       bool feat = false;
       if (o == kNone) { feat = true; ++rep.boundary_edges; }
-      else if (cos_feat > -2 && fn(h / 3).dot(fn(o / 3)) < cos_feat) { feat = true; ++rep.feature_edges; }
+      else if (cos_feat > -2 && sharp(h / 3, o / 3)) { feat = true; ++rep.feature_edges; }
       if (!feat) continue;
       is_feat[h] = 1;
       if (o != kNone) is_feat[o] = 1;
@@ -805,32 +818,51 @@ class Remesher {
     return found;
   }
   Status split_pass() {
-    for (int round = 0; round < 64; ++round) {
-      long_edges_.clear();
-      for (Index h = 0; h < Index(corner.size()); ++h) {
-        const Index o = opp[h];
-        if (o != kNone && o < h) continue;
-        const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
-        if (l2 > high2) long_edges_.push_back({l2, corner[h], to(h)});
-      }
-      if (long_edges_.empty()) break;
+    long_edges_.clear();
+    for (Index h = 0; h < Index(corner.size()); ++h) {
+      const Index o = opp[h];
+      if (o != kNone && o < h) continue;
+      const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
+      if (l2 > high2) long_edges_.push_back({l2, corner[h], to(h)});
+    }
+    for (int round = 0; round < 64 && !long_edges_.empty(); ++round) {
       std::sort(long_edges_.begin(), long_edges_.end(), [](const LongEdge& x, const LongEdge& y) {
         return x.len2 > y.len2 || (x.len2 == y.len2 && (x.a < y.a || (x.a == y.a && x.b < y.b)));
       });
       if (size_t(num_faces()) + 2 * long_edges_.size() > face_limit)
         return error(Code::budget_exceeded, "remesh: more than " + std::to_string(face_limit) +
                                                 " faces while splitting (max_faces too small for this L)");
+      // only edges at the new vertices can be long in the next round
+      next_long_.clear();
       for (const LongEdge& e : long_edges_) {
         const Index h = find_halfedge(e.a, e.b);
-        if (h != kNone) split(h);
+        if (h == kNone) continue;
+        split(h);
+        const Index m = Index(P.size()) - 1;
+        for_neighbours(m, [&](Index n) {
+          const double l2 = (P[m] - P[n]).squaredNorm();
+          if (l2 > high2) next_long_.push_back({l2, m, n});
+        });
       }
+      long_edges_.swap(next_long_);
     }
     return Status::Ok();
   }
+  std::vector<LongEdge> next_long_;
 
   // |sum of face area vectors| / sum of their norms over the fan of v: 1 on a flat fan,
   // smaller where the surface bends (tips, ridges, saddles).
-  double flatness(Index v) const {
+  double flatness(Index v) {
+    if (v < Index(flat_stamp_.size()) && flat_stamp_[v] == flat_pass_) return flat_[v];
+    if (flat_stamp_.size() < P.size()) { flat_stamp_.resize(P.size(), 0u); flat_.resize(P.size()); }
+    flat_stamp_[v] = flat_pass_;
+    return flat_[v] = fan_flatness(v);
+  }
+  // memo for one collapse pass (fans change as it goes; the estimate is good enough)
+  std::vector<uint32_t> flat_stamp_;
+  std::vector<double> flat_;
+  uint32_t flat_pass_ = 0;
+  double fan_flatness(Index v) const {
     Vec3 sum = Vec3::Zero();
     double total = 0;
     const Vec3 p = P[v];
@@ -842,8 +874,19 @@ class Remesher {
     return total > 0 ? sum.norm() / total : 1.0;
   }
   static constexpr double kCurvedGap = 0.03;  // flatness difference that counts as clearly more curved
+  // The two faces of h within about 11 degrees of each other: no tip or ridge here, the
+  // flatness test can be skipped.
+  bool nearly_flat_edge(Index h) const {
+    const Index o = opp[h];
+    if (o == kNone) return false;
+    auto n = [&](Index g) { return (P[corner[nxt(g)]] - P[corner[g]]).cross(P[corner[prv(g)]] - P[corner[g]]); };
+    const Vec3 a = n(h), b = n(o);
+    const double d = a.dot(b);
+    return d > 0 && d * d > 0.96 * a.squaredNorm() * b.squaredNorm();
+  }
 
   void collapse_pass() {
+    if (++flat_pass_ == 0) { std::fill(flat_stamp_.begin(), flat_stamp_.end(), 0u); flat_pass_ = 1; }
     for (Index h = 0; h < Index(corner.size()); ++h) {
       if (corner[h] == kNone) { h += 2 - h % 3; continue; }
       const Index o = opp[h];
@@ -856,9 +899,11 @@ class Remesher {
       // of two free vertices, a clearly more curved one (a tip, a ridge) stays put: a
       // midpoint there would shave the shape; otherwise they meet at the midpoint
       int keep = 0;  // +1: keep a, -1: keep b
-      if (free_a && free_b) {
+      if (free_a && free_b && !nearly_flat_edge(h)) {
         const double fa_ = flatness(a), fb_ = flatness(b);
         keep = fa_ + kCurvedGap < fb_ ? 1 : fb_ + kCurvedGap < fa_ ? -1 : 0;
+      }
+      if (free_a && free_b) {
         if (keep == 0) {
           Index hint = vhint[b];
           Vec3 mid = 0.5 * (P[a] + P[b]);
@@ -958,16 +1003,21 @@ class Remesher {
     acc_c.assign(size_t(nv), Vec3::Zero());
     acc_n.assign(size_t(nv), Vec3::Zero());
     acc_w.assign(size_t(nv), 0.0);
+    acc_h.assign(size_t(nv), std::numeric_limits<double>::infinity());
     for (Index f = 0; f < nf; ++f) {
       if (face_dead(f)) continue;
       const Index i0 = corner[3 * f], i1 = corner[3 * f + 1], i2 = corner[3 * f + 2];
       const Vec3 &p0 = P[i0], &p1 = P[i1], &p2 = P[i2];
       const Vec3 n = (p1 - p0).cross(p2 - p0);
-      const double w = n.norm();
+      const double n2 = n.squaredNorm(), w = std::sqrt(n2);
       const Vec3 c = (w / 3.0) * (p0 + p1 + p2);
       acc_c[i0] += c; acc_c[i1] += c; acc_c[i2] += c;
       acc_w[i0] += w; acc_w[i1] += w; acc_w[i2] += w;
       acc_n[i0] += n; acc_n[i1] += n; acc_n[i2] += n;
+      // squared height of each corner over its opposite edge
+      acc_h[i0] = std::min(acc_h[i0], n2 / (p2 - p1).squaredNorm());
+      acc_h[i1] = std::min(acc_h[i1], n2 / (p0 - p2).squaredNorm());
+      acc_h[i2] = std::min(acc_h[i2], n2 / (p1 - p0).squaredNorm());
     }
     resample_lines();
     for (Index v = 0; v < nv; ++v) {
@@ -981,7 +1031,9 @@ class Remesher {
       Vec3 q = old + u - acc_n[v] * (acc_n[v].dot(u) / nn);
       Index hint = vhint[v];
       if (project) q = project_walk(q, hint);
-      if (!fan_turns_less_than_60(v, q)) continue;  // would fold or twist a face: stay
+      // a move below a quarter of the smallest height of its faces turns none of them by
+      // 30 degrees or more (|dn| / |n| <= move / height); larger ones are checked
+      if (!((q - old).squaredNorm() < 0.0625 * acc_h[v]) && !fan_turns_less_than_60(v, q)) continue;
       P[v] = q;
       vhint[v] = hint;
     }
@@ -1091,7 +1143,13 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
   const ValidationReport vr = validate(in);
   if (!vr.ok()) { Status st = vr.status(); st.message = "remesh: " + st.message; return st; }
   // face budget from the area, before any work
-  const double area = in.area();
+  double area = 0;  // of the fan triangles (what remeshing covers), cheaper than Newell polygons
+  for (Index f = 0; f < in.num_faces(); ++f) {
+    const Index* fi = in.face_begin(f);
+    const Vec3& p0 = in.positions[fi[0]];
+    for (Index i = 1; i + 1 < in.face_size(f); ++i)
+      area += 0.5 * (in.positions[fi[i]] - p0).cross(in.positions[fi[i + 1]] - p0).norm();
+  }
   const double estimate = area / (std::sqrt(3.0) / 4.0 * L * L);
   if (!(estimate <= double(prm.max_faces)))
     return error(Code::budget_exceeded, "remesh: target_edge_length " + std::to_string(L) + " would give about " +

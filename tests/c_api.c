@@ -86,6 +86,14 @@ int main(void) {
   sp.start_facet = 4;
   CHECK(nuc_skeleton(mesh, &sp, path) == NUC_OK);
   check_path(path, 36);
+  nuc_skeleton_params_default(&sp);
+  sp.strategy = NUC_STRATEGY_ALIGNED;
+  sp.direction[1] = 1; /* runs along y */
+  CHECK(nuc_skeleton(mesh, &sp, path) == NUC_OK);
+  check_path(path, 36);
+  sp.direction[1] = NAN;
+  CHECK(nuc_skeleton(mesh, &sp, path) == NUC_ERROR_INVALID_ARGUMENT);
+  nuc_skeleton_params_default(&sp);
 
   /* a file: the authors' saddle (binary STL, 310 triangles) */
   {

@@ -115,7 +115,6 @@ int main(int argc, char** argv) {
       if (check("closest", nuc_surface_closest_points(s, samples, NS / 2, feet, NULL), ""))
         printf("bunny-front closest points: %016llx\n", digest(feet, 6 * (NS / 2)));
     }
-#ifdef NUC_HAS_REMESH
     {
       nuc_remesh_params rp;
       nuc_remesh_params_default(&rp);
@@ -130,15 +129,30 @@ int main(int argc, char** argv) {
         free(v);
       }
     }
-#endif
-#ifdef NUC_HAS_BSPLINE
     {
       double q[6] = {0.02, 0.03, 0.2, -0.05, 0.04, -0.1}, feet[12];
       if (check("fit", nuc_surface_fit_bspline(s, mesh, NULL, NULL), nuc_surface_last_error(s)) &&
           check("closest", nuc_surface_closest_points(s, q, 2, feet, NULL), ""))
         printf("B-spline fit of the mesh: feet %016llx\n", digest(feet, 12));
     }
-#endif
+    { /* the whole plan (fixed L, a short optimisation budget): the bit-for-bit check */
+      nuc_plan_params pp;
+      nuc_optimise_params op;
+      nuc_plan_result pr;
+      nuc_surface_set_builtin(s, "saddle-middle");
+      nuc_plan_params_default(&pp);
+      nuc_optimise_params_default(&op);
+      op.iterations = 20000;
+      pp.edge_length = 0.09;
+      pp.eval_samples = 20000;
+      pp.optimise = &op;
+      pr.struct_size = sizeof pr;
+      if (check("plan", nuc_plan(s, &pp, path, &pr, NULL, NULL), nuc_path_last_error(path))) {
+        report_path("plan", path);
+        printf("plan: U %a C %a O %a cost %a T %a accepted %lu\n", pr.uncovered, pr.covered_once, pr.overlapped, pr.cost,
+               pr.turning, (unsigned long)pr.optimise_accepted);
+      }
+    }
     nuc_surface_destroy(s);
   }
   nuc_path_destroy(path);

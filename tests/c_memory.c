@@ -177,7 +177,6 @@ int main(void) {
     nuc_surface_destroy(surface);
   }
 
-#ifdef NUC_HAS_REMESH
   { /* remeshing the saddle at three edge lengths */
     nuc_mesh* in = NULL;
     nuc_mesh* out = NULL;
@@ -201,7 +200,6 @@ int main(void) {
     nuc_mesh_destroy(out);
     nuc_mesh_destroy(in);
   }
-#endif
 
   /* a failed call keeps nothing: the live count is what it was */
   {

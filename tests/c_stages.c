@@ -28,7 +28,6 @@ static int on_saddle(double k, double a, const double* p, double tol) {
          fabs(p[3] - n[0] / len) < 1e-6 && fabs(p[4] - n[1] / len) < 1e-6 && fabs(p[5] - n[2] / len) < 1e-6;
 }
 
-#ifdef NUC_HAS_REMESH
 typedef struct progress_log {
   int calls, cancel_at;
   double last;
@@ -43,7 +42,6 @@ static int on_progress(void* user, const char* stage, double fraction) {
   ++log->calls;
   return log->cancel_at > 0 && log->calls >= log->cancel_at;
 }
-#endif
 
 static void test_builtin_and_analytic(void) {
   nuc_surface* s = NULL;
@@ -129,10 +127,8 @@ static void test_builtin_and_analytic(void) {
     const double c = 4, a = 0.15, pi = 3.14159265358979323846;
     CHECK(fabs(area - pi / (6 * c * c) * (pow(1 + 4 * c * c * a * a, 1.5) - 1)) < 1e-9);
   }
-#ifdef NUC_HAS_BSPLINE
   CHECK(nuc_surface_save_bspline(s, "/tmp/never.bspline") == NUC_ERROR_UNSUPPORTED);
   CHECK(strstr(nuc_surface_last_error(s), "B-spline") != NULL);
-#endif
   nuc_surface_destroy(s);
 }
 
@@ -250,7 +246,6 @@ static void test_skeleton_eval_baselines(void) {
   nuc_surface_destroy(s);
 }
 
-#ifdef NUC_HAS_REMESH
 static void test_remesh(void) {
   nuc_mesh* in = NULL;
   nuc_mesh* out = NULL;
@@ -298,9 +293,7 @@ static void test_remesh(void) {
   nuc_mesh_destroy(in);
 }
 
-#endif
 
-#ifdef NUC_HAS_BSPLINE
 static void test_bspline(void) {
   nuc_surface* s = NULL;
   nuc_surface* fit = NULL;
@@ -360,9 +353,7 @@ static void test_bspline(void) {
   nuc_surface_destroy(s);
 }
 
-#endif
 
-#ifdef NUC_HAS_OPTIMISE
 static int cancel_optimise(void* user, const char* stage, double fraction) {
   int* calls = (int*)user;
   (void)fraction;
@@ -435,7 +426,77 @@ static void test_optimise(void) {
   nuc_mesh_destroy(mesh);
   nuc_surface_destroy(s);
 }
-#endif
+
+static int cancel_at_optimise(void* user, const char* stage, double fraction) {
+  (void)user; (void)fraction;
+  return stage && strcmp(stage, "optimise") == 0;
+}
+
+static void test_plan(void) {
+  nuc_surface* s = NULL;
+  nuc_path* path = NULL;
+  nuc_path* again = NULL;
+  nuc_path* skeleton = NULL;
+  nuc_mesh* mesh = NULL;
+  nuc_plan_params pp;
+  nuc_optimise_params op;
+  nuc_plan_result r;
+  size_t n1 = 0, n2 = 0, i;
+  double *w1, *w2;
+  CHECK(nuc_surface_create(&s) == NUC_OK);
+  CHECK(nuc_path_create(&path) == NUC_OK && nuc_path_create(&again) == NUC_OK && nuc_path_create(&skeleton) == NUC_OK);
+  CHECK(nuc_mesh_create(&mesh) == NUC_OK);
+  CHECK(nuc_surface_set_builtin(s, "saddle-middle") == NUC_OK);
+  nuc_plan_params_default(&pp);
+  nuc_optimise_params_default(&op);
+  op.iterations = 5000;
+  op.samples = 3000;
+  pp.edge_length = 0.09;
+  pp.eval_samples = 5000;
+  pp.optimise = &op;
+  r.struct_size = sizeof r;
+  CHECK(nuc_plan(s, &pp, path, &r, skeleton, mesh) == NUC_OK);
+  CHECK(r.edge_length == 0.09 && r.resolution_trials == 0);
+  CHECK(r.mesh_faces == (int32_t)nuc_mesh_face_count(mesh) && r.mesh_faces > 0);
+  CHECK(nuc_path_waypoint_count(skeleton) == 3 * nuc_mesh_face_count(mesh)); /* triangles: 3 sub-facets each */
+  CHECK(fabs(r.uncovered + r.covered_once + r.overlapped - 1) < 1e-12);
+  CHECK(r.optimise_proposals == 5000 && r.optimise_cost_after <= r.optimise_cost_before);
+  CHECK(r.cost <= r.skeleton_cost);
+  CHECK(fabs(r.length - nuc_path_length(path)) < 1e-9 * r.length);
+  /* the same seed: the same path, bit for bit */
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_OK);
+  nuc_path_get_waypoints(path, NULL, 0, &n1);
+  nuc_path_get_waypoints(again, NULL, 0, &n2);
+  w1 = (double*)malloc((n1 ? n1 : 1) * sizeof *w1);
+  w2 = (double*)malloc((n2 ? n2 : 1) * sizeof *w2);
+  CHECK(nuc_path_get_waypoints(path, w1, n1, &n1) == NUC_OK && nuc_path_get_waypoints(again, w2, n2, &n2) == NUC_OK);
+  CHECK(n1 == n2 && n1 > 0 && memcmp(w1, w2, n1 * sizeof *w1) == 0);
+  for (i = 0; i < n1 / 6; ++i) CHECK(on_saddle(5, 0.15, w1 + 6 * i, 1e-9));
+  free(w1);
+  free(w2);
+  /* cancel, bad parameters */
+  pp.progress = cancel_at_optimise;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_CANCELLED);
+  pp.progress = NULL;
+  pp.tool_radius = -1;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strlen(nuc_path_last_error(again)) > 0);
+  nuc_plan_params_default(&pp);
+  pp.strategy = 9;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  pp.strategy = NUC_STRATEGY_ALIGNED;
+  op.struct_size = 0;
+  pp.optimise = &op;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  pp.struct_size = 0;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(nuc_plan(NULL, NULL, again, NULL, NULL, NULL) == NUC_ERROR_NULL_POINTER);
+  nuc_mesh_destroy(mesh);
+  nuc_path_destroy(skeleton);
+  nuc_path_destroy(again);
+  nuc_path_destroy(path);
+  nuc_surface_destroy(s);
+}
 
 static void test_memory_load(void) {
   const char obj[] = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
@@ -453,15 +514,10 @@ static void test_memory_load(void) {
 int main(void) {
   test_builtin_and_analytic();
   test_skeleton_eval_baselines();
-#ifdef NUC_HAS_REMESH
   test_remesh();
-#endif
-#ifdef NUC_HAS_BSPLINE
   test_bspline();
-#endif
-#ifdef NUC_HAS_OPTIMISE
   test_optimise();
-#endif
+  test_plan();
   test_memory_load();
   printf("%d passed, %d failed\n", checks - failures, failures);
   return failures ? 1 : 0;

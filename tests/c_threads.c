@@ -80,7 +80,6 @@ static job_result run_job(int variant) {
     er.struct_size = sizeof er;
     if (nuc_evaluate(shared_surface, path, &ep, &er, NULL, NULL, 0) != NUC_OK) goto done;
     r.eval[0] = er.uncovered; r.eval[1] = er.covered_once; r.eval[2] = er.overlapped; r.eval[3] = er.cost;
-#ifdef NUC_HAS_BSPLINE
     { /* a B-spline fit of this thread's tessellation (Eigen's solvers run in every thread) */
       nuc_surface* fit = NULL;
       nuc_fit_report fr;
@@ -90,20 +89,16 @@ static job_result run_job(int variant) {
       r.eval[2] += fr.rms_distance;
       nuc_surface_destroy(fit);
     }
-#endif
-#ifdef NUC_HAS_OPTIMISE
     { /* a short optimisation on the shared surface: deterministic, so equal everywhere */
       nuc_optimise_params op;
       nuc_optimise_report rep;
       nuc_optimise_params_default(&op);
       op.iterations = 300;
       op.samples = 300;
-      op.relax_iterations = 2;
       rep.struct_size = sizeof rep;
       if (nuc_optimise(shared_surface, path, &op, path, &rep) != NUC_OK) goto done;
       r.eval[3] += rep.cost_after;
     }
-#endif
     if (nuc_skeleton(mesh, NULL, path) != NUC_OK) goto done;
   }
   nuc_path_get_waypoints(path, NULL, 0, &n);
@@ -136,7 +131,6 @@ static void* worker(void* arg) {
   return NULL;
 }
 
-#ifdef NUC_HAS_REMESH
 /* cancel from another thread: the progress callback reads a flag the main thread sets */
 static atomic_int cancel_flag;
 static int remesh_result = -1, remesh_rounds = 0;
@@ -165,7 +159,6 @@ static void* remesher(void* arg) {
   nuc_mesh_destroy(in);
   return NULL;
 }
-#endif
 
 int main(int argc, char** argv) {
   pthread_t threads[THREADS];
@@ -176,7 +169,6 @@ int main(int argc, char** argv) {
     fprintf(stderr, "cannot make the shared surface\n");
     return 1;
   }
-#ifdef NUC_HAS_REMESH
   {
     pthread_t t;
     atomic_init(&cancel_flag, 0);
@@ -189,7 +181,6 @@ int main(int argc, char** argv) {
       ++failures;
     }
   }
-#endif
   for (i = 0; i < 3; ++i) {
     reference[i] = run_job(i);
     ++checks;

@@ -267,6 +267,18 @@ TEST_CASE("remesh: open disk with two holes keeps its boundary loops and corners
   remesh_and_check(in, 0.06, e);
 }
 
+TEST_CASE("remesh: a target about the size of the holes still keeps loops and corners") {
+  // coarse: the hole boundaries get only a few edges each, collapses happen everywhere
+  const Mesh in = disk_with_holes(16, 48);
+  Expect e;
+  e.in_band = 0.8;
+  e.min_angle = 5;
+  e.valence6 = 0.3;
+  e.hausdorff_L = 0.1;
+  e.chord_L = 0.15;
+  remesh_and_check(in, 0.2, e);
+}
+
 TEST_CASE("remesh: cube keeps its 12 sharp edges and 8 corners") {
   const Mesh in = cube(6);
   Expect e;
@@ -335,9 +347,10 @@ TEST_CASE("remesh: bad parameters fail before any work, naming the parameter") {
   const Mesh in = nuctest::sphere(8, 4);
   Mesh out;
   RemeshParams p;
+  Status st;
   for (double L : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
     p.target_edge_length = L;
-    const Status st = nuc::remesh(in, p, out);
+    st = nuc::remesh(in, p, out);
     CHECK(st.code == Code::invalid_argument);
     CHECK(st.message.find("target_edge_length") != std::string::npos);
   }
@@ -348,9 +361,14 @@ TEST_CASE("remesh: bad parameters fail before any work, naming the parameter") {
   p.feature_angle_deg = 200;
   CHECK(nuc::remesh(in, p, out).code == Code::invalid_argument);
   p.feature_angle_deg = 60;
+  p.corner_angle_deg = 0;
+  st = nuc::remesh(in, p, out);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("corner_angle_deg") != std::string::npos);
+  p.corner_angle_deg = 60;
   // a tiny L would need ~1e12 faces: refused by the budget estimate at once
   p.target_edge_length = 1e-5;
-  Status st = nuc::remesh(in, p, out);
+  st = nuc::remesh(in, p, out);
   CHECK(st.code == Code::budget_exceeded);
   CHECK(st.message.find("max_faces") != std::string::npos);
   p.target_edge_length = 0.05;

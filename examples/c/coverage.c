@@ -1,6 +1,6 @@
 /* The coverage pipeline over nuc_c.h on a built-in surface: tessellate it, compute the
- * skeleton projected onto it, evaluate the coverage (the paper's Table II figures) and
- * compare with a boustrophedon baseline.
+ * skeleton projected onto it, evaluate the coverage (the paper's Table II figures),
+ * compare with a boustrophedon baseline, and run the whole plan (with optimisation).
  *   cc -std=c99 coverage.c -lnuc -o coverage && ./coverage [saddle-middle] [tool radius m]  */
 #include "nuc_c.h"
 
@@ -58,6 +58,26 @@ int main(int argc, char** argv) {
     rc = report("evaluate", st, nuc_path_last_error(zigzag));
   } else {
     print_result("boustrophedon", &r);
+  }
+  { /* the whole plan: mesh at L -> skeleton -> optimise -> fresh evaluation */
+    nuc_plan_params pp;
+    nuc_optimise_params op;
+    nuc_plan_result pr;
+    nuc_plan_params_default(&pp);
+    nuc_optimise_params_default(&op);
+    op.iterations = 20000; /* a short budget for the example; the default is 3 000 000 */
+    pp.tool_radius = radius;
+    pp.edge_length = 4.5 * radius;
+    pp.eval_samples = ep.samples;
+    pp.optimise = &op;
+    pr.struct_size = sizeof pr;
+    if ((st = nuc_plan(surface, &pp, path, &pr, NULL, NULL)) != NUC_OK) {
+      rc = report("plan", st, nuc_path_last_error(path));
+    } else {
+      r.uncovered = pr.uncovered; r.covered_once = pr.covered_once; r.overlapped = pr.overlapped;
+      r.cost = pr.cost; r.length = pr.length; r.turning = pr.turning; r.max_count = pr.max_count;
+      print_result("plan", &r);
+    }
   }
 done:
   nuc_path_destroy(zigzag);

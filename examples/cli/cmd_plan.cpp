@@ -73,12 +73,15 @@ std::string open_metrics(const nuc::EvalResult& r) {
 
 int cmd_plan(const Args& args) {
   const char* usage =
-      "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--strategy S]\n"
-      "                [--iterations N | --time S] [--seed S] [--samples N] -o OUTDIR\n"
+      "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate]\n"
+      "                [--strategy S] [--iterations N | --time S] [--seed S] [--samples N]\n"
+      "                -o OUTDIR\n"
       "  Plans a non-revisiting uniform coverage path on SURFACE (a mesh file or a built-in\n"
       "  name, see nuc surface --list; default saddle-middle) for a tool of radius R and\n"
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
-      "  searched), coverage skeleton (--strategy aligned (default), paper or bfs),\n"
+      "  searched over L and, on built-in surfaces, over remeshing or the surface's own\n"
+      "  tessellation; with --edge, --mesh picks, default remesh), coverage skeleton\n"
+      "  (--strategy aligned (default), paper or bfs),\n"
       "  stochastic optimisation, then a fresh evaluation with N samples (default 100000)\n"
       "  and a seed of its own. Deterministic for a seed with the default (iteration)\n"
       "  budget; --time S stops the optimiser after S seconds instead (not deterministic).\n"
@@ -112,6 +115,9 @@ int cmd_plan(const Args& args) {
       if (!parse_double("plan", a, v, edge)) return 2;
       if (!(edge > 0)) return fail("plan", "--edge expects a positive length (metres)", 2);
       fixed_edge = true;
+    } else if (a == "--mesh") {
+      if (!value(v) || (v != "remesh" && v != "tessellate")) return fail("plan", "--mesh expects remesh or tessellate", 2);
+      pp.source = v == "remesh" ? nuc::MeshSource::remesh : nuc::MeshSource::tessellate;
     } else if (a == "--auto") {
       fixed_edge = false;
       edge = 0;
@@ -197,6 +203,7 @@ int cmd_plan(const Args& args) {
     j += ", \"surface\": \"" + json_escape(surface->name()) + "\"";
     j += ", \"parameters\": {\"r\": " + num(pp.tool.radius) + ", \"d\": " + num(pp.tool.depth) +
          ", \"edge_length\": " + num(res.edge_length) + ", \"edge_auto\": " + (fixed_edge ? "false" : "true") +
+         ", \"mesh\": \"" + nuc::mesh_source_name(res.source) + "\"" +
          ", \"strategy\": \"" + nuc::strategy_name(pp.strategy) + "\", \"iterations\": " +
          (use_time ? std::string("null") : std::to_string(res.optimise.proposals)) +
          ", \"time_limit\": " + (use_time ? num(seconds) : std::string("null")) +
@@ -214,7 +221,8 @@ int cmd_plan(const Args& args) {
     j += ", \"resolution\": [";
     for (size_t i = 0; i < res.resolution.size(); ++i) {
       const nuc::ResolutionTrial& r = res.resolution[i];
-      j += std::string(i ? ", " : "") + "{\"edge_length\": " + num(r.edge_length) + ", \"faces\": " + std::to_string(r.faces) +
+      j += std::string(i ? ", " : "") + "{\"mesh\": \"" + nuc::mesh_source_name(r.source) + "\", \"edge_length\": " +
+           num(r.edge_length) + ", \"faces\": " + std::to_string(r.faces) +
            ", \"U\": " + num(r.U) + ", \"O\": " + num(r.O) + ", \"Cost\": " + num(r.cost) +
            (r.optimised_cost >= 0 ? ", \"optimised_cost\": " + num(r.optimised_cost) : std::string()) + "}";
     }
@@ -227,8 +235,9 @@ int cmd_plan(const Args& args) {
 
   const nuc::EvalResult& e = res.eval;
   const nuc::EvalResult& k = res.skeleton_eval;
-  std::printf("%s: edge %.4g m (%s), %d facets, strategy %s, %zu proposals\n", surface->name().c_str(), res.edge_length,
-              fixed_edge ? "fixed" : "searched", res.mesh.num_faces(), nuc::strategy_name(pp.strategy), res.optimise.proposals);
+  std::printf("%s: edge %.4g m (%s), %s, %d facets, strategy %s, %zu proposals\n", surface->name().c_str(),
+              res.edge_length, fixed_edge ? "fixed" : "searched", nuc::mesh_source_name(res.source), res.mesh.num_faces(),
+              nuc::strategy_name(pp.strategy), res.optimise.proposals);
   std::printf("            U        C        O      Max  Cost    L (m)   T (rad)\n");
   std::printf("skeleton  %6.2f%%  %6.2f%%  %6.2f%%  %3d  %.4f  %6.3f  %7.1f\n", 100 * k.U, 100 * k.C, 100 * k.O, k.max_count,
               k.cost, k.length, k.turning);

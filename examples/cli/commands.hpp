@@ -14,7 +14,8 @@
   X(surface, "write a built-in benchmark surface (saddles, wok, bunny) as a mesh") \
   X(baseline, "boustrophedon or spiral path in a surface's chart -> CSV")          \
   X(plan, "the whole pipeline: surface -> optimised coverage path + files")       \
-  X(fit, "fit a trimmed B-spline surface to a disk-like mesh patch")
+  X(fit, "fit a trimmed B-spline surface to a disk-like mesh patch")              \
+  X(remesh, "isotropic remeshing towards an edge length, with a quality report")
 
 namespace cli {
 using Args = std::vector<std::string>;

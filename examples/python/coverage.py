@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The coverage pipeline from Python on a built-in surface (or a mesh file): tessellate,
-skeleton projected onto the surface, coverage evaluation, and the boustrophedon baseline.
+skeleton projected onto the surface, coverage evaluation, the boustrophedon baseline and
+the whole plan (with optimisation).
 
     NUC_LIBRARY=build/libnuc.so PYTHONPATH=bindings/python python3 examples/python/coverage.py [saddle-middle|mesh.stl] [r]
 """
@@ -31,6 +32,10 @@ def main(argv):
     if surface.has_chart:
         zigzag = nuc.baseline(surface, "boustrophedon", tool_radius=radius)
         show("boustrophedon", nuc.evaluate(surface, zigzag, tool_radius=radius))
+    if hasattr(nuc, "plan"):  # the whole pipeline, with a short optimisation budget
+        planned = nuc.plan(surface, tool_radius=radius, edge_length=4.5 * radius, eval_samples=10000,
+                           optimise={"iterations": 20000})
+        show("plan", type("R", (), planned.result)())
     return 0
 
 

@@ -255,7 +255,8 @@ class _RepairParams(ctypes.Structure):
 
 
 class _SkeletonParams(ctypes.Structure):
-    _fields_ = [("struct_size", _u32), ("strategy", _i32), ("start_facet", _i32), ("surface", _vp)]
+    _fields_ = [("struct_size", _u32), ("strategy", _i32), ("start_facet", _i32), ("surface", _vp),
+                ("direction", _dbl * 3)]
 
 
 class _MeshProblem(ctypes.Structure):
@@ -354,7 +355,7 @@ class Topology(object):
         return "Topology(%s)" % ", ".join("%s=%d" % (k, getattr(self, k)) for k in self.__slots__)
 
 
-_STRATEGIES = {"paper": 0, "breadth-first": 1, "bfs": 1}
+_STRATEGIES = {"paper": 0, "breadth-first": 1, "bfs": 1, "aligned": 2}
 _PROBLEM_KINDS = ("empty mesh", "bad index", "non-finite coordinate", "degenerate face", "duplicate face",
                   "non-manifold edge", "non-manifold vertex", "inconsistent orientation", "too large")
 
@@ -494,9 +495,10 @@ class Mesh(_Handle):
         self._call(_lib.nuc_subdivide, out._h)
         return out
 
-    def skeleton(self, strategy="paper", start_facet=None, surface=None):
+    def skeleton(self, strategy="paper", start_facet=None, surface=None, direction=None):
         """The coverage skeleton: a Path through every sub-facet exactly once (one segment
-        per connected component).  strategy: "paper" or "breadth-first"."""
+        per connected component).  strategy: "paper", "breadth-first" or "aligned" (runs
+        along `direction`, default the longest extent); surface: project onto it."""
         p = _SkeletonParams()
         _lib.nuc_skeleton_params_default(ctypes.byref(p))
         if strategy not in _STRATEGIES:
@@ -505,6 +507,9 @@ class Mesh(_Handle):
         p.start_facet = -1 if start_facet is None else int(start_facet)
         if surface is not None:
             _skeleton_surface(p, surface)
+        if direction is not None:
+            for k in range(3):
+                p.direction[k] = float(direction[k])
         path = Path()
         self._call(_lib.nuc_skeleton, ctypes.byref(p), path._h)
         return path
@@ -950,12 +955,14 @@ if _has("nuc_surface_fit_bspline"):
 if _has("nuc_optimise"):
     class _OptimiseParams(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("tool_radius", _dbl), ("tool_depth", _dbl),
-                    ("iterations", ctypes.c_uint64), ("time_limit", _dbl), ("samples", ctypes.c_uint64),
-                    ("seed", ctypes.c_uint64), ("step", _dbl), ("max_edge", _dbl), ("relax_iterations", _i32),
-                    ("relax_spacing", _dbl), ("relax_smoothing", _dbl), ("pose_spacing", _dbl),
-                    ("along_fraction", _dbl), ("targeted_fraction", _dbl), ("smooth_ties", _i32),
-                    ("fold_angle_deg", _dbl), ("progress_every", ctypes.c_uint64), ("even_samples", _i32),
-                    ("progress", _PROGRESS), ("progress_user", _vp)]
+                    ("iterations", ctypes.c_uint64), ("iterations_per_waypoint", _dbl), ("time_limit", _dbl),
+                    ("samples", ctypes.c_uint64), ("samples_per_disc", _dbl), ("min_samples", ctypes.c_uint64),
+                    ("max_samples", ctypes.c_uint64), ("seed", ctypes.c_uint64), ("step", _dbl), ("max_edge", _dbl),
+                    ("pose_spacing", _dbl), ("resample_every", ctypes.c_uint64), ("section_fraction", _dbl),
+                    ("section_max", _i32), ("over_penalty", _i32), ("along_fraction", _dbl),
+                    ("targeted_fraction", _dbl), ("smooth_ties", _i32), ("fold_angle_deg", _dbl),
+                    ("progress_every", ctypes.c_uint64), ("even_samples", _i32), ("progress", _PROGRESS),
+                    ("progress_user", _vp)]
 
     class _OptimiseReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),
@@ -969,9 +976,8 @@ if _has("nuc_optimise"):
 
     def optimise(surface, path, tool_radius=0.02, tool_depth=0.01, iterations=None, progress=None, **options):
         """Optimises a coverage path on a surface (paper Step 3): a new Path with an
-        `optimise_report` dict. Options: time_limit, samples, seed, step, max_edge,
-        relax_iterations, relax_spacing, relax_smoothing, pose_spacing, along_fraction,
-        targeted_fraction, smooth_ties, fold_angle_deg, progress_every, even_samples.
+        `optimise_report` dict. Options: the other fields of nuc_optimise_params (samples,
+        seed, step, max_edge, time_limit, resample_every, over_penalty, ...).
         progress(stage, fraction) returning True cancels: Cancelled is raised with the
         path optimised so far in its `path` attribute."""
         p = _OptimiseParams()
@@ -994,3 +1000,88 @@ if _has("nuc_optimise"):
             raise exc
         _check(st, path._error)
         return out
+
+if _has("nuc_plan"):
+    class _PlanParams(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("tool_radius", _dbl), ("tool_depth", _dbl), ("edge_length", _dbl),
+                    ("strategy", _i32), ("direction", _dbl * 3), ("seed", ctypes.c_uint64),
+                    ("eval_samples", ctypes.c_uint64), ("resolution_min_rel", _dbl), ("resolution_max_rel", _dbl),
+                    ("resolution_bisection_steps", _i32), ("resolution_finer", _i32),
+                    ("resolution_samples", ctypes.c_uint64), ("resolution_rel_step", _dbl),
+                    ("resolution_trial_fraction", _dbl), ("surface_mesh_rel", _dbl),
+                    ("optimise", _P(_OptimiseParams)), ("remesh", _P(_RemeshParams)),
+                    ("progress", _PROGRESS), ("progress_user", _vp)]
+
+    class _PlanResult(ctypes.Structure):
+        _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
+                    ("overlapped", _dbl), ("cost", _dbl), ("length", _dbl), ("turning", _dbl),
+                    ("max_count", _i32), ("skeleton_max_count", _i32), ("skeleton_uncovered", _dbl),
+                    ("skeleton_covered_once", _dbl), ("skeleton_overlapped", _dbl), ("skeleton_cost", _dbl),
+                    ("skeleton_length", _dbl), ("skeleton_turning", _dbl), ("mesh_faces", _i32),
+                    ("resolution_trials", _i32), ("optimise_proposals", ctypes.c_uint64),
+                    ("optimise_accepted", ctypes.c_uint64), ("optimise_cost_before", _dbl),
+                    ("optimise_cost_after", _dbl), ("time_resolution", _dbl), ("time_remesh", _dbl),
+                    ("time_subdivide", _dbl), ("time_skeleton", _dbl), ("time_optimise", _dbl),
+                    ("time_evaluate", _dbl), ("time_total", _dbl), ("optimise_seed", ctypes.c_uint64),
+                    ("eval_seed", ctypes.c_uint64)]
+
+    _fn("nuc_plan_params_default", None, _P(_PlanParams))
+    _fn("nuc_plan", _c_int, _SURF, _P(_PlanParams), _PATH, _P(_PlanResult), _PATH, _MESH)
+    __all__.append("plan")
+
+    def plan(surface, tool_radius=0.02, tool_depth=0.01, edge_length=0.0, strategy="aligned", seed=1,
+             progress=None, optimise=None, **options):
+        """The whole pipeline on a surface: mesh at L (0 = automatic search), skeleton,
+        optimisation, fresh evaluation. Returns the optimised Path with attributes
+        `result` (a dict: edge_length, uncovered, covered_once, overlapped, cost, length,
+        turning, skeleton_* figures, timings, seeds), `skeleton` (Path) and `mesh` (Mesh).
+        optimise: a dict of optimiser options (iterations, samples, ...). Other options:
+        eval_samples, resolution_min_rel, resolution_max_rel, resolution_bisection_steps,
+        resolution_finer, resolution_samples, resolution_rel_step, resolution_trial_fraction.
+        progress(stage, fraction) returning True cancels (raises Cancelled)."""
+        if strategy not in _STRATEGIES:
+            raise InvalidArgument(1, "unknown strategy %r" % (strategy,))
+        p = _PlanParams()
+        _lib.nuc_plan_params_default(ctypes.byref(p))
+        p.tool_radius, p.tool_depth, p.edge_length = float(tool_radius), float(tool_depth), float(edge_length)
+        p.strategy, p.seed = _STRATEGIES[strategy], int(seed)
+        direction = options.pop("direction", None)
+        if direction is not None:
+            for k in range(3):
+                p.direction[k] = float(direction[k])
+        _fill(p, options, "plan")
+        op = None
+        if optimise:
+            op = _OptimiseParams()
+            _lib.nuc_optimise_params_default(ctypes.byref(op))
+            _fill(op, dict(optimise), "optimise")
+            p.optimise = ctypes.pointer(op)
+        prog = _Progress(progress)
+        p.progress = prog.c
+        r = _PlanResult()
+        r.struct_size = ctypes.sizeof(r)
+        out, skel, mesh = Path(), Path(), Mesh()
+        st = _lib.nuc_plan(surface._h, ctypes.byref(p), out._h, ctypes.byref(r), skel._h, mesh._h)
+        prog.reraise()
+        _check(st, out._error)
+        out.result, out.skeleton, out.mesh = _as_dict(r), skel, mesh
+        return out
+
+
+def _layout_mismatches():
+    """Params structs whose ctypes size differs from the library's sizeof (struct_size as
+    filled by its *_params_default): a binding out of step with nuc_c.h. For the tests."""
+    bad = []
+    for cls, fn in (("_RepairParams", "nuc_repair_params_default"), ("_SkeletonParams", "nuc_skeleton_params_default"),
+                    ("_EvalParams", "nuc_eval_params_default"), ("_BaselineParams", "nuc_baseline_params_default"),
+                    ("_RemeshParams", "nuc_remesh_params_default"), ("_FitParams", "nuc_fit_params_default"),
+                    ("_OptimiseParams", "nuc_optimise_params_default"), ("_PlanParams", "nuc_plan_params_default")):
+        t = globals().get(cls)
+        if t is None or not _has(fn):
+            continue
+        buf = (ctypes.c_char * 4096)()
+        getattr(_lib, fn)(ctypes.cast(buf, _P(t)))
+        size = ctypes.cast(buf, _P(_u32))[0]
+        if size != ctypes.sizeof(t):
+            bad.append("%s: C %d bytes, Python %d" % (cls, size, ctypes.sizeof(t)))
+    return bad

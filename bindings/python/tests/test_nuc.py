@@ -63,6 +63,9 @@ class Basics(unittest.TestCase):
         major, minor, patch = (int(x) for x in nuc.version().split("."))
         self.assertEqual(nuc.version_number(), major * 10000 + minor * 100 + patch)
 
+    def test_struct_layouts_match_the_library(self):
+        self.assertEqual(nuc._layout_mismatches(), [])
+
     def test_numpy_mode_is_what_was_asked(self):
         if os.environ.get("NUC_PYTHON_NO_NUMPY") == "1":
             self.assertFalse(nuc.HAVE_NUMPY)

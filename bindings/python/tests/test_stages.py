@@ -228,3 +228,34 @@ class OptimiseTests(unittest.TestCase):
         self.assertGreater(len(cm.exception.path), 0)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.optimise(s, path, tool_radius=0)
+
+
+@unittest.skipUnless(hasattr(nuc, "plan"), "library without plan")
+class PlanTests(unittest.TestCase):
+    def test_plan_fixed_edge(self):
+        s = nuc.Surface.builtin("saddle-middle")
+        opt = {"iterations": 4000, "samples": 2000}
+        p = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt)
+        r = p.result
+        self.assertEqual(r["edge_length"], 0.09)
+        self.assertAlmostEqual(r["uncovered"] + r["covered_once"] + r["overlapped"], 1.0, places=12)
+        self.assertLessEqual(r["cost"], r["skeleton_cost"])
+        self.assertEqual(r["mesh_faces"], p.mesh.face_count)
+        self.assertEqual(len(p.skeleton), 3 * p.mesh.face_count)
+        self.assertTrue(all(on_saddle(5, w) for w in as_list(p.waypoints)))
+        again = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt)
+        self.assertEqual(as_list(again.waypoints), as_list(p.waypoints))
+        stages = []
+        with self.assertRaises(nuc.Cancelled):
+            nuc.plan(s, edge_length=0.09, optimise=opt, progress=lambda st, f: stages.append(st) or st == "optimise")
+        self.assertIn("optimise", stages)
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.plan(s, tool_radius=-1)
+        with self.assertRaises(TypeError):
+            nuc.plan(s, optimise={"no_such": 1})
+
+    def test_aligned_skeleton(self):
+        m = nuc.Surface.builtin("saddle-flat").tessellate(0.05)
+        p = m.skeleton(strategy="aligned", direction=(0, 1, 0))
+        self.assertEqual(len(p), 3 * m.face_count)
+        self.assertEqual(len(set(tuple(int(v) for v in r) for r in p.subfacets)), 3 * m.face_count)
