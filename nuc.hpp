@@ -968,6 +968,9 @@ class BSplineSurface final : public Surface {
   Status tessellate(double edge_length, Mesh& out) const override;
   bool has_chart() const override { return true; }
   bool chart_contains(const Vec2& uv) const override;
+  /// Box of the trimming loops clipped to the knot domain (the domain box if untrimmed):
+  /// where the chart's baselines (boustrophedon, spiral) are laid out.
+  Eigen::AlignedBox2d chart_bounds() const override;
   /// uv outside the box is clamped to it.
   SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const override;
 
@@ -1403,12 +1406,20 @@ struct BaselineParams {
   int max_count = 400;       ///< upper end of the rule's search
   double step = 0;           ///< 3-D waypoint spacing along the path; 0 = r / 5
   ResampleParams resample;   ///< how the rule's coverage test resamples (as evaluate_coverage)
+  /// A surface without a (u, v) chart (a mesh, the frontal bunny) gets one: a trimmed
+  /// B-spline fitted (fit_bspline, default FitParams) to its tessellation at edge r / 2;
+  /// the path is laid out in that chart, then every waypoint is put on the surface itself
+  /// (closest point, the surface's normal). Disk-like patches only (fit_bspline's rule).
+  /// false: such surfaces give Code::unsupported.
+  bool fit_chart = true;
 };
 
 struct BaselineInfo {
   int count = 0;            ///< passes or loops used
   double spacing = 0;       ///< pass spacing / spiral pitch in the chart (chart units)
   int rule_evaluations = 0; ///< paths evaluated by the rule
+  bool fitted_chart = false;   ///< laid out in a fitted B-spline chart (BaselineParams::fit_chart)
+  double fit_max_distance = 0; ///< that fit's largest distance to the surface's vertices
 };
 
 /// Boustrophedon in the chart: `count` passes along u at v_i = v0 + (i + 1/2) dv / count
@@ -1427,7 +1438,8 @@ struct BaselineInfo {
 /// +-min(dv/count, du/4), v within +-dv/count (one pass spacing: the two or three passes
 /// nearest the centre, away from the turns), 11 x 41 points, those inside the domain.
 ///
-/// Errors: Code::unsupported for a surface without a chart (or without chart_bounds());
+/// Errors: Code::unsupported for a surface without a chart (or without chart_bounds())
+/// when fit_chart is false or the fit fails (its reason in the message);
 /// Code::invalid_argument for a bad tool, count < 0, step < 0 / NaN.
 Status boustrophedon_path(const Surface& surface, const BaselineParams& params, Path& out,
                           BaselineInfo* info = nullptr);
@@ -7370,6 +7382,15 @@ bool BSplineSurface::chart_contains(const Vec2& uv) const {
   return A.trim.empty() || A.trim.inside(uv);
 }
 
+Eigen::AlignedBox2d BSplineSurface::chart_bounds() const {
+  const Eigen::AlignedBox2d domain(domain_min(), domain_max());
+  if (loops_.empty()) return domain;
+  Eigen::AlignedBox2d box;
+  for (const auto& loop : loops_)
+    for (const Vec2& uv : loop) box.extend(uv);
+  return box.intersection(domain);
+}
+
 /// Newton on f = |S - q|^2 / 2 inside the box; d holds derivatives at the result.
 void BSplineSurface::newton(const Vec3& q, Vec2& uv, int max_it, double tol, int& iters, BSplineDerivatives& d) const {
   const Vec2 lo = domain_min(), hi = domain_max();
@@ -9577,8 +9598,38 @@ inline std::vector<Vec3> lifted(const Surface& s, const std::vector<Vec2>& uvs) 
 
 }  // namespace detail
 
+namespace detail {
+// A surface without a chart: lay the baseline out in a B-spline fitted to it, then put
+// the waypoints on the surface itself (BaselineParams::fit_chart).
+inline Status baseline_on_fit(BaselineKind kind, const Surface& s, const BaselineParams& p, Path& out,
+                              BaselineInfo* info) {
+  if (!tool_ok(p.tool)) return tool_error(p.tool);
+  Mesh mesh;
+  if (Status st = s.tessellate(p.tool.radius / 2, mesh); !st) return st;
+  BSplineSurface chart;
+  FitReport report;
+  if (Status st = fit_bspline(mesh, FitParams(), chart, &report); !st)
+    return error(Code::unsupported, "baseline: surface '" + s.name() +
+                                        "' has no (u, v) chart and fitting a B-spline to it failed: " + st.message);
+  BaselineParams q = p;
+  q.fit_chart = false;
+  if (Status st = baseline_path(kind, chart, q, out, info); !st) return st;
+  for (Waypoint& w : out.waypoints) {
+    const SurfacePoint sp = s.closest_point(w.position);
+    w.position = sp.position;
+    w.normal = sp.normal;
+  }
+  if (info) {
+    info->fitted_chart = true;
+    info->fit_max_distance = report.max_distance;
+  }
+  return Status::Ok();
+}
+}  // namespace detail
+
 Status boustrophedon_path(const Surface& s, const BaselineParams& p, Path& out, BaselineInfo* info) {
   out.clear();
+  if (!s.has_chart() && p.fit_chart) return detail::baseline_on_fit(BaselineKind::boustrophedon, s, p, out, info);
   Eigen::AlignedBox2d box;
   if (Status st = detail::check_baseline(s, p, box); !st) return st;
   const double step = p.step > 0 ? p.step : p.tool.radius / 5;
@@ -9596,12 +9647,13 @@ Status boustrophedon_path(const Surface& s, const BaselineParams& p, Path& out, 
   if (count == 0)
     if (Status st = detail::count_rule(s, p, build, points, count, evaluations); !st) return st;
   if (Status st = build(count, out); !st) return st;
-  if (info) *info = BaselineInfo{count, dv / count, evaluations};
+  if (info) *info = BaselineInfo{count, dv / count, evaluations, false, 0};
   return Status::Ok();
 }
 
 Status spiral_path(const Surface& s, const BaselineParams& p, Path& out, BaselineInfo* info) {
   out.clear();
+  if (!s.has_chart() && p.fit_chart) return detail::baseline_on_fit(BaselineKind::spiral, s, p, out, info);
   Eigen::AlignedBox2d box;
   if (Status st = detail::check_baseline(s, p, box); !st) return st;
   const double step = p.step > 0 ? p.step : p.tool.radius / 5;
@@ -9621,7 +9673,7 @@ Status spiral_path(const Surface& s, const BaselineParams& p, Path& out, Baselin
   if (count == 0)
     if (Status st = detail::count_rule(s, p, build, points, count, evaluations); !st) return st;
   if (Status st = build(count, out); !st) return st;
-  if (info) *info = BaselineInfo{count, R / count, evaluations};
+  if (info) *info = BaselineInfo{count, R / count, evaluations, false, 0};
   return Status::Ok();
 }
 

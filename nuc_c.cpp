@@ -1025,6 +1025,7 @@ void nuc_baseline_params_default(nuc_baseline_params* p) {
   p->count = d.count;
   p->max_count = d.max_count;
   p->step = d.step;
+  p->fit_chart = d.fit_chart ? 1 : 0;
 }
 
 nuc_status nuc_baseline(const nuc_surface* s, const nuc_baseline_params* params, nuc_path* out, nuc_baseline_info* info) {
@@ -1049,6 +1050,7 @@ nuc_status nuc_baseline(const nuc_surface* s, const nuc_baseline_params* params,
     bp.count = p.count;
     bp.max_count = p.max_count;
     bp.step = p.step;
+    bp.fit_chart = p.fit_chart != 0;
     nuc::Path path;
     nuc::BaselineInfo bi;
     const nuc::Status st = nuc::baseline_path(static_cast<nuc::BaselineKind>(p.kind), *s->surface, bp, path, &bi);
@@ -1056,6 +1058,7 @@ nuc_status nuc_baseline(const nuc_surface* s, const nuc_baseline_params* params,
     nuc_baseline_info r;
     std::memset(&r, 0, sizeof r);
     r.count = bi.count; r.rule_evaluations = bi.rule_evaluations; r.spacing = bi.spacing;
+    r.fitted_chart = bi.fitted_chart ? 1 : 0; r.fit_max_distance = bi.fit_max_distance;
     write_result(info, r, out->last_error, "nuc_baseline_info");
     out->path = std::move(path);
     out->last_error.clear();

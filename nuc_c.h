@@ -426,15 +426,21 @@ typedef struct nuc_baseline_params {
   int32_t count;         /* passes or loops; 0 = the paper's rule */
   int32_t max_count;     /* 400 */
   double step;           /* waypoint spacing; 0 = r / 5 */
+  /* A surface without a (u, v) chart (a mesh patch): 1 = lay the path out in a trimmed
+   * B-spline fitted to it and put the waypoints on the surface (disk-like patches);
+   * 0 = NUC_ERROR_UNSUPPORTED. Default 1. */
+  int32_t fit_chart;
 } nuc_baseline_params;
 typedef struct nuc_baseline_info {
   uint32_t struct_size;  /* set by the caller (sizeof) */
   int32_t count, rule_evaluations;
   double spacing;
+  int32_t fitted_chart;     /* 1 if laid out in a fitted B-spline chart */
+  double fit_max_distance;  /* that fit's largest distance to the surface's vertices */
 } nuc_baseline_info;
 NUC_API void nuc_baseline_params_default(nuc_baseline_params* params);
-/** A boustrophedon or spiral path in the surface's chart (NUC_ERROR_UNSUPPORTED without
- *  one). `info` may be NULL. Errors on `out_path`. */
+/** A boustrophedon or spiral path in the surface's chart (or a fitted one, see
+ *  fit_chart). `info` may be NULL. Errors on `out_path`. */
 NUC_API nuc_status nuc_baseline(const nuc_surface* surface, const nuc_baseline_params* params, nuc_path* out_path,
                                 nuc_baseline_info* info);
 

@@ -181,11 +181,12 @@ int main() {
       BaselineInfo info;
       const Status bs = baseline_path(kind, *s, bp, path, &info);
       if (!bs) {
-        row.error = bs.code == Code::unsupported ? "needs a (u, v) chart: the B-spline fit (issue) has not landed" : bs.message;
+        row.error = bs.message;
       } else {
-        char note[96];
-        std::snprintf(note, sizeof note, "%d %s (paper's centre rule)", info.count,
-                      kind == BaselineKind::spiral ? "loops" : "passes");
+        char note[160];
+        std::snprintf(note, sizeof note, "%d %s (paper's centre rule)%s", info.count,
+                      kind == BaselineKind::spiral ? "loops" : "passes",
+                      info.fitted_chart ? " in the chart of a fitted trimmed B-spline" : "");
         row.note = note;
         row.ok = evaluate_coverage(*s, path, eval_params(), row.r).ok();
       }

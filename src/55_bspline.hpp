@@ -90,6 +90,9 @@ class BSplineSurface final : public Surface {
   Status tessellate(double edge_length, Mesh& out) const override;
   bool has_chart() const override { return true; }
   bool chart_contains(const Vec2& uv) const override;
+  /// Box of the trimming loops clipped to the knot domain (the domain box if untrimmed):
+  /// where the chart's baselines (boustrophedon, spiral) are laid out.
+  Eigen::AlignedBox2d chart_bounds() const override;
   /// uv outside the box is clamped to it.
   SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const override;
 
@@ -807,6 +810,15 @@ bool BSplineSurface::chart_contains(const Vec2& uv) const {
   const Accel& A = *accel_;
   if (!(uv.x() >= A.dlo.x() && uv.x() <= A.dhi.x() && uv.y() >= A.dlo.y() && uv.y() <= A.dhi.y())) return false;
   return A.trim.empty() || A.trim.inside(uv);
+}
+
+Eigen::AlignedBox2d BSplineSurface::chart_bounds() const {
+  const Eigen::AlignedBox2d domain(domain_min(), domain_max());
+  if (loops_.empty()) return domain;
+  Eigen::AlignedBox2d box;
+  for (const auto& loop : loops_)
+    for (const Vec2& uv : loop) box.extend(uv);
+  return box.intersection(domain);
 }
 
 /// Newton on f = |S - q|^2 / 2 inside the box; d holds derivatives at the result.

@@ -230,7 +230,17 @@ static void test_skeleton_eval_baselines(void) {
   CHECK(nuc_surface_set_mesh(ms, mesh) == NUC_OK);
   CHECK(nuc_surface_has_chart(ms) == 0);
   nuc_baseline_params_default(&bp);
+  CHECK(bp.fit_chart == 1);
+  bp.fit_chart = 0;
   CHECK(nuc_baseline(ms, &bp, base, NULL) == NUC_ERROR_UNSUPPORTED);
+  CHECK(strstr(nuc_path_last_error(base), "chart") != NULL);
+  bp.fit_chart = 1; /* the mesh is a disk-like patch: a fitted chart */
+  bp.count = 6;
+  CHECK(nuc_baseline(ms, &bp, base, &bi) == NUC_OK);
+  CHECK(bi.fitted_chart == 1);
+  CHECK(bi.count == 6);
+  CHECK(bi.fit_max_distance > 0 && bi.fit_max_distance < 1e-2);
+  CHECK(nuc_path_waypoint_count(base) > 0);
   {
     double uv[2] = {0, 0}, o[6];
     CHECK(nuc_surface_eval(ms, uv, 1, o) == NUC_ERROR_UNSUPPORTED);

@@ -230,11 +230,54 @@ TEST_CASE("baselines: the count rule avoids repeated coverage at the centre") {
   CHECK(path.num_segments() == 1);
   REQUIRE(spiral_path(*wok, bp, path, &info).ok());
   CHECK(info.count >= 2);
-  // no chart: unsupported, with a reason
+  // no chart and fit_chart off: unsupported, with a reason
   auto bunny = make_builtin_surface("bunny-front");
-  const Status st = boustrophedon_path(*bunny, bp, path);
+  BaselineParams nofit = bp;
+  nofit.fit_chart = false;
+  const Status st = boustrophedon_path(*bunny, nofit, path);
   CHECK(st.code == Code::unsupported);
   CHECK(st.message.find("chart") != std::string::npos);
+  // by default the bunny patch gets a fitted B-spline chart; the waypoints are on the
+  // bunny itself. The patch is small (about 7 tool discs): the centre rule allows one
+  // pass or loop, and two passes fixed cover almost all of it.
+  for (BaselineKind kind : {BaselineKind::boustrophedon, BaselineKind::spiral}) {
+    CAPTURE(baseline_name(kind));
+    for (int count : {0, 2}) {
+      CAPTURE(count);
+      BaselineParams bb = bp;
+      bb.count = count;
+      info = BaselineInfo();
+      REQUIRE(baseline_path(kind, *bunny, bb, path, &info).ok());
+      CHECK(info.fitted_chart);
+      CHECK(info.fit_max_distance > 0);
+      CHECK(info.fit_max_distance < 2e-3);  // the patch's diagonal is 0.144 m
+      CHECK(info.count >= 1);
+      if (count) CHECK(info.count == count);
+      CHECK(path.size() > 10);
+      double worst = 0;
+      for (const Waypoint& w : path.waypoints) {
+        const SurfacePoint sp = bunny->closest_point(w.position);
+        worst = std::max(worst, (sp.position - w.position).norm());
+        CHECK(w.normal.dot(sp.normal) > 0.999);
+      }
+      CHECK(worst < 1e-9);
+      EvalResult br;
+      REQUIRE(evaluate_coverage(*bunny, path, params(), br).ok());
+      CHECK(br.C > 0.3);
+      if (kind == BaselineKind::boustrophedon && count == 2) {
+        CHECK(br.C > 0.85);
+        CHECK(br.U < 0.1);
+      }
+    }
+  }
+  // a closed mesh cannot be fitted: unsupported, naming why
+  {
+    std::unique_ptr<MeshSurface> sphere;
+    REQUIRE(MeshSurface::create(nuctest::sphere(16, 8, 0.1), sphere, "sphere").ok());
+    const Status ss = boustrophedon_path(*sphere, bp, path);
+    CHECK(ss.code == Code::unsupported);
+    CHECK(ss.message.find("fitting a B-spline") != std::string::npos);
+  }
   bp.count = -1;
   CHECK(spiral_path(flat, bp, path).code == Code::invalid_argument);
 }

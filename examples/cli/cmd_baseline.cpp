@@ -9,8 +9,8 @@ int cmd_baseline(const Args& args) {
       "  (u, v) chart and lifted onto it, with normals. By default the number of passes or\n"
       "  loops is the paper's: the largest that avoids repeated coverage at the centre of\n"
       "  the surface, judged with the contact model of a tool of radius R and depth D\n"
-      "  (default 0.01 m). --count N fixes it. Surfaces without a chart (meshes, the\n"
-      "  bunny) are not supported.\n";
+      "  (default 0.01 m). --count N fixes it. Surfaces without a chart (mesh patches, the\n"
+      "  bunny) get one: a trimmed B-spline fitted to them (--no-fit: refuse them instead).\n";
   if (wants_help(args)) { std::fputs(usage, stdout); return 0; }
   std::vector<std::string> pos;
   std::string out;
@@ -36,6 +36,8 @@ int cmd_baseline(const Args& args) {
       if (!value(v) || !parse_u64("baseline", a, v, n)) return 2;
       if (n < 1 || n > 100000) return fail("baseline", "--count expects 1..100000", 2);
       bp.count = int(n);
+    } else if (a == "--no-fit") {
+      bp.fit_chart = false;
     } else if (a == "-o" || a == "--output") {
       if (!value(out)) return fail("baseline", "-o needs a file", 2);
     } else if (!a.empty() && a[0] == '-') {
@@ -54,9 +56,16 @@ int cmd_baseline(const Args& args) {
   nuc::BaselineInfo info;
   if (nuc::Status st = nuc::baseline_path(kind, *surface, bp, path, &info); !st) return fail("baseline", st.message);
   if (nuc::Status st = nuc::write_path_csv(out, path); !st) return fail("baseline", st.message);
-  std::printf("%s on %s: %d %s (spacing %.4g in the chart), %d waypoints, length %.4g m\nwrote %s\n",
+  std::string chart = "the chart";
+  if (info.fitted_chart) {
+    char b[96];
+    std::snprintf(b, sizeof b, "a fitted B-spline chart, fit within %.3g", info.fit_max_distance);
+    chart = b;
+  }
+  std::printf("%s on %s: %d %s (spacing %.4g in %s), %d waypoints, length %.4g m\nwrote %s\n",
               nuc::baseline_name(kind), surface->name().c_str(), info.count,
-              kind == nuc::BaselineKind::spiral ? "loops" : "passes", info.spacing, path.size(), path.length(), out.c_str());
+              kind == nuc::BaselineKind::spiral ? "loops" : "passes", info.spacing, chart.c_str(), path.size(),
+              path.length(), out.c_str());
   return 0;
 }
 }  // namespace cli

@@ -667,10 +667,11 @@ if _has("nuc_surface_create"):
 
     class _BaselineParams(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("kind", _i32), ("tool_radius", _dbl), ("tool_depth", _dbl),
-                    ("count", _i32), ("max_count", _i32), ("step", _dbl)]
+                    ("count", _i32), ("max_count", _i32), ("step", _dbl), ("fit_chart", _i32)]
 
     class _BaselineInfo(ctypes.Structure):
-        _fields_ = [("struct_size", _u32), ("count", _i32), ("rule_evaluations", _i32), ("spacing", _dbl)]
+        _fields_ = [("struct_size", _u32), ("count", _i32), ("rule_evaluations", _i32), ("spacing", _dbl),
+                    ("fitted_chart", _i32), ("fit_max_distance", _dbl)]
 
     _SURF = _vp
     _fn("nuc_surface_create", _c_int, _P(_SURF))
@@ -818,8 +819,9 @@ if _has("nuc_surface_create"):
 
     def baseline(surface, kind="boustrophedon", tool_radius=0.02, tool_depth=0.01, count=0, **options):
         """A boustrophedon or spiral Path in the surface's chart (the paper's baselines);
-        count=0 applies the paper's rule. Options: max_count, step. The Path gets an
-        attribute `info` (count, rule_evaluations, spacing)."""
+        count=0 applies the paper's rule. Options: max_count, step, fit_chart (a mesh
+        surface gets a fitted B-spline chart unless fit_chart=0). The Path gets an
+        attribute `info` (count, rule_evaluations, spacing, fitted_chart, fit_max_distance)."""
         if kind not in _BASELINES:
             raise InvalidArgument(1, "unknown baseline %r (boustrophedon, spiral)" % (kind,))
         p = _BaselineParams()
