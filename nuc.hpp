@@ -703,6 +703,9 @@ class Surface {
   /// Bounding box of the chart domain in (u, v); empty when there is no chart. The
   /// baselines (65_baselines.hpp) lay their passes out in this box.
   virtual Eigen::AlignedBox2d chart_bounds() const { return Eigen::AlignedBox2d(); }
+  /// The triangle mesh this surface is, for surfaces that are one (MeshSurface); nullptr
+  /// otherwise. (A virtual rather than dynamic_cast, so the core builds with -fno-rtti.)
+  virtual const Mesh* as_mesh() const { return nullptr; }
 };
 
 // [SECTION] Analytic surfaces: saddles and the wok
@@ -817,6 +820,7 @@ class MeshSurface final : public Surface {
   Status tessellate(double edge_length, Mesh& out) const override;
 
   const Mesh& mesh() const { return mesh_; }
+  const Mesh* as_mesh() const override { return &mesh_; }
   const std::vector<Vec3>& vertex_normals() const { return vnormals_; }
   /// The point with barycentric coordinates `bary` on triangle `tri` of the fan
   /// triangulation, with its interpolated normal.
@@ -1495,7 +1499,9 @@ struct OptimiseParams {
   /// Proposal budget: the deterministic stopping rule (same seed -> same path, bit for
   /// bit). 0 = automatic: iterations_per_waypoint times the waypoints of the refined path.
   size_t iterations = 0;
-  double iterations_per_waypoint = 1000;
+  /// 700: the Cost on fresh samples levels off after about half of that (bench/optimise
+  /// prints Cost against the budget), and the benchmark surfaces stay under a minute.
+  double iterations_per_waypoint = 700;
   /// Wall-time budget in seconds (0 = none). A time budget is not deterministic: where it
   /// stops depends on the machine. Whichever budget is reached first ends the run.
   double time_limit = 0;
@@ -4237,20 +4243,18 @@ class Remesher {
   // ---- projection onto the input patch ----------------------------------------------
   const TriangleTree& patch_tree(Index p) {
     if (!tree_built[p]) {
-      std::vector<Index> local;
+      // local vertex ids in order of first use (a linear pass, no sorting)
+      std::vector<Index>& local = vmap_tree_;
+      local.assign(in_pts.size(), kNone);
       std::vector<Vec3> lp;
       std::vector<std::array<Index, 3>> lt;
-      std::vector<std::pair<Index, Index>> ids;  // (input vertex, local id), sorted
-      for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k)
-        for (int i = 0; i < 3; ++i) ids.push_back({in_corner[3 * patch_tris[k] + i], 0});
-      std::sort(ids.begin(), ids.end());
-      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-      for (size_t i = 0; i < ids.size(); ++i) { ids[i].second = Index(i); lp.push_back(in_pts[ids[i].first]); }
+      lt.reserve(size_t(patch_first[p + 1] - patch_first[p]));
       for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k) {
         std::array<Index, 3> t;
         for (int i = 0; i < 3; ++i) {
           const Index v = in_corner[3 * patch_tris[k] + i];
-          t[i] = std::lower_bound(ids.begin(), ids.end(), std::make_pair(v, Index(-1)))->second;
+          if (local[v] == kNone) { local[v] = Index(lp.size()); lp.push_back(in_pts[v]); }
+          t[i] = local[v];
         }
         lt.push_back(t);
       }
@@ -4259,6 +4263,7 @@ class Remesher {
     }
     return trees[p];
   }
+  std::vector<Index> vmap_tree_;
 
   // Closest point to q on the input patch of triangle t, found by walking from t to
   // neighbours (across the edge or around the vertex holding the current foot point)
@@ -4825,6 +4830,99 @@ class Remesher {
     }
   }
 
+  // ---- final clean-up of the worst triangles ------------------------------------------
+  // The last round leaves a few triangles with small angles where the iterations ended in
+  // a poor local configuration (near creases, valence defects). Their edges are flipped
+  // when that raises the pair's smallest angle and the pair is nearly flat (the flip then
+  // does not change the shape), and their free vertices are moved within their fan (towards
+  // the tangential centroid of the neighbours, projected) when that raises the smallest
+  // angle of the fan. Constrained vertices and polyline edges are never touched.
+  void cleanup_pass(int rounds) {
+    const double s_thr = std::pow(std::sin(kCleanAngle), 2);
+    const double cos_flat2 = std::pow(std::cos(kCleanFlatAngle), 2);
+    const double s_vbad = std::pow(std::sin(kBadAngle), 2);
+    for (int round = 0; round < rounds; ++round) {
+      const Index nf = num_faces();
+      fq_.resize(size_t(nf));
+      bad_.clear();
+      for (Index f = 0; f < nf; ++f) {
+        if (face_dead(f)) { fq_[f] = 1; continue; }
+        fq_[f] = min_sin2(P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]);
+        if (fq_[f] < s_thr) bad_.push_back(f);
+      }
+      if (bad_.empty()) return;
+      // flips: each edge of a bad face, once
+      for (Index f : bad_)
+        for (int k = 0; k < 3; ++k) {
+          const Index h = 3 * f + k, o = opp[h];
+          if (o == kNone || hline[h] != kNone) continue;
+          const double q_old = std::min(fq_[h / 3], fq_[o / 3]);
+          if (!(q_old < s_thr)) continue;
+          // nearly flat pair: normals within kCleanFlatAngle
+          auto n = [&](Index g) { return (P[corner[nxt(g)]] - P[corner[g]]).cross(P[corner[prv(g)]] - P[corner[g]]); };
+          const Vec3 a = n(h), b = n(o);
+          const double d = a.dot(b);
+          if (!(d > 0 && d * d > cos_flat2 * a.squaredNorm() * b.squaredNorm())) continue;
+          // valences must not get worse, unless the pair is very bad
+          const Index va = corner[h], vb = corner[nxt(h)], vc = corner[prv(h)], vd = corner[prv(o)];
+          auto dev = [&](Index v, int change) { return std::abs(int(val[v]) + change - (is_bnd(v) ? 4 : 6)); };
+          const int before = dev(va, 0) + dev(vb, 0) + dev(vc, 0) + dev(vd, 0);
+          const int after = dev(va, -1) + dev(vb, -1) + dev(vc, 1) + dev(vd, 1);
+          if (after > before && !(q_old < s_vbad)) continue;
+          double q_new = 0;
+          if (!flip_ok(h, q_new) || !(q_new > 1.2 * q_old)) continue;
+          flip(h);
+          fq_[h / 3] = min_sin2(P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]);
+          fq_[o / 3] = min_sin2(P[corner[o]], P[corner[nxt(o)]], P[corner[prv(o)]]);
+        }
+      // vertex moves
+      if (stamp.size() < P.size()) stamp.resize(P.size() + P.size() / 2, 0u);
+      if (++stamp_id == 0) { std::fill(stamp.begin(), stamp.end(), 0u); stamp_id = 1; }
+      for (Index f : bad_)
+        for (int k = 0; k < 3; ++k) {
+          const Index v = corner[3 * f + k];
+          if (v == kNone || stamp[v] == stamp_id || (vflag[v] & (kDead | kCorner | kFeature | kBoundary))) continue;
+          stamp[v] = stamp_id;
+          improve_vertex(v);
+        }
+    }
+  }
+  // Smallest min_sin2 over the fan of v with v at q.
+  double fan_quality(Index v, const Vec3& q) const {
+    double worst = 1;
+    for_outgoing(v, [&](Index h) { worst = std::min(worst, min_sin2(q, P[corner[nxt(h)]], P[corner[prv(h)]])); });
+    return worst;
+  }
+  void improve_vertex(Index v) {
+    const Vec3 old = P[v];
+    Vec3 c = Vec3::Zero(), nrm = Vec3::Zero();
+    Index n = 0;
+    for_outgoing(v, [&](Index h) {
+      const Vec3& p1 = P[corner[nxt(h)]];
+      c += p1; ++n;
+      nrm += (p1 - old).cross(P[corner[prv(h)]] - old);
+    });
+    const double nn = nrm.squaredNorm();
+    if (n == 0 || !(nn > 0)) return;
+    Vec3 u = c / double(n) - old;
+    u -= nrm * (nrm.dot(u) / nn);
+    double best = fan_quality(v, old);
+    Vec3 best_p = old;
+    Index best_hint = vhint[v];
+    for (double t : {1.0, 0.5, 0.25}) {
+      Vec3 q = old + t * u;
+      Index hint = vhint[v];
+      if (project) q = project_walk(q, hint);
+      const double fq = fan_quality(v, q);
+      if (fq > best * 1.02 && fan_turns_less_than_60(v, q)) { best = fq; best_p = q; best_hint = hint; }
+    }
+    P[v] = best_p;
+    vhint[v] = best_hint;
+  }
+  std::vector<Index> bad_;
+  static constexpr double kCleanAngle = 35 * 3.14159265358979323846 / 180;
+  static constexpr double kCleanFlatAngle = 10 * 3.14159265358979323846 / 180;
+
   // True if moving v to q turns none of its faces by 60 degrees or more.
   bool fan_turns_less_than_60(Index v, const Vec3& q) const {
     const Vec3 p = P[v];
@@ -4974,6 +5072,10 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
     r.relax_pass();
     NUC_REMESH_CHECK(r, "relax");
     ++rep.iterations;
+  }
+  if (prm.iterations > 0) {
+    r.cleanup_pass(3);
+    NUC_REMESH_CHECK(r, "cleanup");
   }
   out.clear();
   out.positions = r.P;
@@ -10483,7 +10585,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   const uint64_t search_seed = plan_search_seed(prm.seed);
   auto report = [&](const char* stage, double f) { return !prm.progress || prm.progress(stage, f); };
   auto cancelled = [](const char* stage) { return error(Code::cancelled, std::string("plan: cancelled during ") + stage); };
-  const MeshSurface* mesh_surface = dynamic_cast<const MeshSurface*>(&surface);
+  const Mesh* mesh_surface = surface.as_mesh();  // the surface is a mesh: remesh that
 
   // mesh at edge L (timed as remeshing)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
@@ -10492,7 +10594,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
     if (mesh_surface) {
-      st = remesh(mesh_surface->mesh(), rm, m);
+      st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {
       Mesh fine;
       st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
@@ -10675,7 +10777,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   res.skeleton = std::move(skeleton);
   res.mesh = std::move(mesh);
   if (mesh_surface) {
-    res.surface_mesh = mesh_surface->mesh();
+    res.surface_mesh = *mesh_surface;
   } else if (Status st = surface.tessellate(prm.surface_mesh_rel * r, res.surface_mesh); !st) {
     res.surface_mesh.clear();  // pictures only: not an error of the plan
   }

@@ -28,8 +28,8 @@
  *    the NUC_MEMORY_BOUND_* macros below (checked by tests/c_memory.c). Every byte a call
  *    allocates is released before it returns, except what the output handle keeps.
  *  - Firmware: nuc_c.cpp builds with arm-none-eabi-g++ and newlib (tools/cross.sh reports
- *    the sizes), with -fexceptions or with -fno-exceptions (-fno-rtti too, once plan_path's
- *    one dynamic_cast to MeshSurface is replaced; tools/cross.sh checks). Without exceptions
+ *    the sizes), with -fexceptions or with -fno-exceptions -fno-rtti (the core uses no
+ *    dynamic_cast or typeid; tools/cross.sh checks). Without exceptions
  *    nuc.hpp defines NUC_NO_NANOFLANN (nanoflann throws and cannot be compiled so) and uses
  *    its own exact kd-tree; allocation failure then aborts (libstdc++'s rule) instead of
  *    returning NUC_ERROR_OUT_OF_MEMORY. Define NUC_NO_THREADS where there is no <thread>.
@@ -449,7 +449,7 @@ typedef struct nuc_optimise_params {
   uint32_t struct_size;
   double tool_radius, tool_depth;   /* m: 0.02, 0.01 */
   uint64_t iterations;              /* proposal budget (deterministic); 0 = per waypoint below */
-  double iterations_per_waypoint;   /* 1000 (of the refined path) */
+  double iterations_per_waypoint;   /* 700 (of the refined path) */
   double time_limit;                /* s, 0 = none (a time budget is not deterministic) */
   uint64_t samples;                 /* the optimiser's own samples; 0 = samples_per_disc below */
   double samples_per_disc;          /* per tool disc area pi r^2: 130 */

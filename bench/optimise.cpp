@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
-  std::printf("\nbudget: fraction of the default (1000 proposals per waypoint of the refined path); the\n"
+  std::printf("\nbudget: fraction of the default (700 proposals per waypoint of the refined path); the\n"
               "runs are deterministic, so each is a prefix of the next. model Cost: on the optimiser's\n"
               "last sample set; fresh: evaluate_coverage with N = 100,000 and seed 987654321.\n");
   return 0;

@@ -451,20 +451,18 @@ class Remesher {
   // ---- projection onto the input patch ----------------------------------------------
   const TriangleTree& patch_tree(Index p) {
     if (!tree_built[p]) {
-      std::vector<Index> local;
+      // local vertex ids in order of first use (a linear pass, no sorting)
+      std::vector<Index>& local = vmap_tree_;
+      local.assign(in_pts.size(), kNone);
       std::vector<Vec3> lp;
       std::vector<std::array<Index, 3>> lt;
-      std::vector<std::pair<Index, Index>> ids;  // (input vertex, local id), sorted
-      for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k)
-        for (int i = 0; i < 3; ++i) ids.push_back({in_corner[3 * patch_tris[k] + i], 0});
-      std::sort(ids.begin(), ids.end());
-      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-      for (size_t i = 0; i < ids.size(); ++i) { ids[i].second = Index(i); lp.push_back(in_pts[ids[i].first]); }
+      lt.reserve(size_t(patch_first[p + 1] - patch_first[p]));
       for (Index k = patch_first[p]; k < patch_first[p + 1]; ++k) {
         std::array<Index, 3> t;
         for (int i = 0; i < 3; ++i) {
           const Index v = in_corner[3 * patch_tris[k] + i];
-          t[i] = std::lower_bound(ids.begin(), ids.end(), std::make_pair(v, Index(-1)))->second;
+          if (local[v] == kNone) { local[v] = Index(lp.size()); lp.push_back(in_pts[v]); }
+          t[i] = local[v];
         }
         lt.push_back(t);
       }
@@ -473,6 +471,7 @@ class Remesher {
     }
     return trees[p];
   }
+  std::vector<Index> vmap_tree_;
 
   // Closest point to q on the input patch of triangle t, found by walking from t to
   // neighbours (across the edge or around the vertex holding the current foot point)
@@ -1039,6 +1038,99 @@ class Remesher {
     }
   }
 
+  // ---- final clean-up of the worst triangles ------------------------------------------
+  // The last round leaves a few triangles with small angles where the iterations ended in
+  // a poor local configuration (near creases, valence defects). Their edges are flipped
+  // when that raises the pair's smallest angle and the pair is nearly flat (the flip then
+  // does not change the shape), and their free vertices are moved within their fan (towards
+  // the tangential centroid of the neighbours, projected) when that raises the smallest
+  // angle of the fan. Constrained vertices and polyline edges are never touched.
+  void cleanup_pass(int rounds) {
+    const double s_thr = std::pow(std::sin(kCleanAngle), 2);
+    const double cos_flat2 = std::pow(std::cos(kCleanFlatAngle), 2);
+    const double s_vbad = std::pow(std::sin(kBadAngle), 2);
+    for (int round = 0; round < rounds; ++round) {
+      const Index nf = num_faces();
+      fq_.resize(size_t(nf));
+      bad_.clear();
+      for (Index f = 0; f < nf; ++f) {
+        if (face_dead(f)) { fq_[f] = 1; continue; }
+        fq_[f] = min_sin2(P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]);
+        if (fq_[f] < s_thr) bad_.push_back(f);
+      }
+      if (bad_.empty()) return;
+      // flips: each edge of a bad face, once
+      for (Index f : bad_)
+        for (int k = 0; k < 3; ++k) {
+          const Index h = 3 * f + k, o = opp[h];
+          if (o == kNone || hline[h] != kNone) continue;
+          const double q_old = std::min(fq_[h / 3], fq_[o / 3]);
+          if (!(q_old < s_thr)) continue;
+          // nearly flat pair: normals within kCleanFlatAngle
+          auto n = [&](Index g) { return (P[corner[nxt(g)]] - P[corner[g]]).cross(P[corner[prv(g)]] - P[corner[g]]); };
+          const Vec3 a = n(h), b = n(o);
+          const double d = a.dot(b);
+          if (!(d > 0 && d * d > cos_flat2 * a.squaredNorm() * b.squaredNorm())) continue;
+          // valences must not get worse, unless the pair is very bad
+          const Index va = corner[h], vb = corner[nxt(h)], vc = corner[prv(h)], vd = corner[prv(o)];
+          auto dev = [&](Index v, int change) { return std::abs(int(val[v]) + change - (is_bnd(v) ? 4 : 6)); };
+          const int before = dev(va, 0) + dev(vb, 0) + dev(vc, 0) + dev(vd, 0);
+          const int after = dev(va, -1) + dev(vb, -1) + dev(vc, 1) + dev(vd, 1);
+          if (after > before && !(q_old < s_vbad)) continue;
+          double q_new = 0;
+          if (!flip_ok(h, q_new) || !(q_new > 1.2 * q_old)) continue;
+          flip(h);
+          fq_[h / 3] = min_sin2(P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]);
+          fq_[o / 3] = min_sin2(P[corner[o]], P[corner[nxt(o)]], P[corner[prv(o)]]);
+        }
+      // vertex moves
+      if (stamp.size() < P.size()) stamp.resize(P.size() + P.size() / 2, 0u);
+      if (++stamp_id == 0) { std::fill(stamp.begin(), stamp.end(), 0u); stamp_id = 1; }
+      for (Index f : bad_)
+        for (int k = 0; k < 3; ++k) {
+          const Index v = corner[3 * f + k];
+          if (v == kNone || stamp[v] == stamp_id || (vflag[v] & (kDead | kCorner | kFeature | kBoundary))) continue;
+          stamp[v] = stamp_id;
+          improve_vertex(v);
+        }
+    }
+  }
+  // Smallest min_sin2 over the fan of v with v at q.
+  double fan_quality(Index v, const Vec3& q) const {
+    double worst = 1;
+    for_outgoing(v, [&](Index h) { worst = std::min(worst, min_sin2(q, P[corner[nxt(h)]], P[corner[prv(h)]])); });
+    return worst;
+  }
+  void improve_vertex(Index v) {
+    const Vec3 old = P[v];
+    Vec3 c = Vec3::Zero(), nrm = Vec3::Zero();
+    Index n = 0;
+    for_outgoing(v, [&](Index h) {
+      const Vec3& p1 = P[corner[nxt(h)]];
+      c += p1; ++n;
+      nrm += (p1 - old).cross(P[corner[prv(h)]] - old);
+    });
+    const double nn = nrm.squaredNorm();
+    if (n == 0 || !(nn > 0)) return;
+    Vec3 u = c / double(n) - old;
+    u -= nrm * (nrm.dot(u) / nn);
+    double best = fan_quality(v, old);
+    Vec3 best_p = old;
+    Index best_hint = vhint[v];
+    for (double t : {1.0, 0.5, 0.25}) {
+      Vec3 q = old + t * u;
+      Index hint = vhint[v];
+      if (project) q = project_walk(q, hint);
+      const double fq = fan_quality(v, q);
+      if (fq > best * 1.02 && fan_turns_less_than_60(v, q)) { best = fq; best_p = q; best_hint = hint; }
+    }
+    P[v] = best_p;
+    vhint[v] = best_hint;
+  }
+  std::vector<Index> bad_;
+  static constexpr double kCleanAngle = 35 * 3.14159265358979323846 / 180;
+  static constexpr double kCleanFlatAngle = 10 * 3.14159265358979323846 / 180;
+
   // True if moving v to q turns none of its faces by 60 degrees or more.
   bool fan_turns_less_than_60(Index v, const Vec3& q) const {
     const Vec3 p = P[v];
@@ -1188,6 +1280,10 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
     r.relax_pass();
     NUC_REMESH_CHECK(r, "relax");
     ++rep.iterations;
+  }
+  if (prm.iterations > 0) {
+    r.cleanup_pass(3);
+    NUC_REMESH_CHECK(r, "cleanup");
   }
   out.clear();
   out.positions = r.P;

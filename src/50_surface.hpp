@@ -36,6 +36,9 @@ class Surface {
   /// Bounding box of the chart domain in (u, v); empty when there is no chart. The
   /// baselines (65_baselines.hpp) lay their passes out in this box.
   virtual Eigen::AlignedBox2d chart_bounds() const { return Eigen::AlignedBox2d(); }
+  /// The triangle mesh this surface is, for surfaces that are one (MeshSurface); nullptr
+  /// otherwise. (A virtual rather than dynamic_cast, so the core builds with -fno-rtti.)
+  virtual const Mesh* as_mesh() const { return nullptr; }
 };
 
 // [SECTION] Analytic surfaces: saddles and the wok
@@ -150,6 +153,7 @@ class MeshSurface final : public Surface {
   Status tessellate(double edge_length, Mesh& out) const override;
 
   const Mesh& mesh() const { return mesh_; }
+  const Mesh* as_mesh() const override { return &mesh_; }
   const std::vector<Vec3>& vertex_normals() const { return vnormals_; }
   /// The point with barycentric coordinates `bary` on triangle `tri` of the fan
   /// triangulation, with its interpolated normal.

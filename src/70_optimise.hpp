@@ -33,7 +33,9 @@ struct OptimiseParams {
   /// Proposal budget: the deterministic stopping rule (same seed -> same path, bit for
   /// bit). 0 = automatic: iterations_per_waypoint times the waypoints of the refined path.
   size_t iterations = 0;
-  double iterations_per_waypoint = 1000;
+  /// 700: the Cost on fresh samples levels off after about half of that (bench/optimise
+  /// prints Cost against the budget), and the benchmark surfaces stay under a minute.
+  double iterations_per_waypoint = 700;
   /// Wall-time budget in seconds (0 = none). A time budget is not deterministic: where it
   /// stops depends on the machine. Whichever budget is reached first ends the run.
   double time_limit = 0;
@@ -1125,7 +1127,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   const uint64_t search_seed = plan_search_seed(prm.seed);
   auto report = [&](const char* stage, double f) { return !prm.progress || prm.progress(stage, f); };
   auto cancelled = [](const char* stage) { return error(Code::cancelled, std::string("plan: cancelled during ") + stage); };
-  const MeshSurface* mesh_surface = dynamic_cast<const MeshSurface*>(&surface);
+  const Mesh* mesh_surface = surface.as_mesh();  // the surface is a mesh: remesh that
 
   // mesh at edge L (timed as remeshing)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
@@ -1134,7 +1136,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
     if (mesh_surface) {
-      st = remesh(mesh_surface->mesh(), rm, m);
+      st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {
       Mesh fine;
       st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
@@ -1317,7 +1319,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   res.skeleton = std::move(skeleton);
   res.mesh = std::move(mesh);
   if (mesh_surface) {
-    res.surface_mesh = mesh_surface->mesh();
+    res.surface_mesh = *mesh_surface;
   } else if (Status st = surface.tessellate(prm.surface_mesh_rel * r, res.surface_mesh); !st) {
     res.surface_mesh.clear();  // pictures only: not an error of the plan
   }

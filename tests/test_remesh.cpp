@@ -237,6 +237,28 @@ TEST_CASE("remesh: sphere keeps genus 0 and meets the quality bounds") {
   remesh_and_check(in, 0.12, e);
 }
 
+TEST_CASE("remesh: the final clean-up leaves no small angle on smooth surfaces") {
+  // Without the clean-up of the worst triangles these runs end with angles of 27-32 degrees
+  // (a few poor local configurations); it must lift them without trading valence away.
+  struct Case { Mesh in; double L; };
+  const Case cases[] = {{nuctest::sphere(32, 16), 0.12}, {nuctest::sphere(64, 32), 0.1}, {nuctest::torus(48, 16), 0.1}};
+  for (const Case& c : cases)
+    for (int iterations : {10, 5, 3}) {
+      RemeshParams p;
+      p.target_edge_length = c.L;
+      p.iterations = iterations;
+      Mesh out;
+      REQUIRE(nuc::remesh(c.in, p, out).ok());
+      const MeshQuality q = nuc::mesh_quality(out, c.L, &c.in, 2000);
+      INFO("faces " << q.faces << " iterations " << iterations << " min angle " << q.min_angle_deg << " valence6 " << q.valence6);
+      CHECK(q.min_angle_deg >= 33);
+      CHECK(q.below_30 == 0);
+      CHECK(q.valence6 >= 0.8);
+      CHECK(q.in_band >= 0.9);
+      CHECK(topology_of(out).genus == topology_of(c.in).genus);
+    }
+}
+
 TEST_CASE("remesh: torus (quads) keeps genus 1") {
   const Mesh in = nuctest::torus(48, 16);
   Expect e;

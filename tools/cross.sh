@@ -1,19 +1,27 @@
 #!/usr/bin/env bash
-# Cross targets (issue 7): build the library, the C test and the unit tests for aarch64 and
+# Cross targets (issue 7): build the library, the C tests and the unit tests for aarch64 and
 # 32-bit ARM hard-float Linux and run them under qemu-user; compare a pipeline's results
-# bit for bit between x86-64 and aarch64; build nuc_c.cpp for a bare-metal Cortex-M7
+# (tests/c_determinism.c: skeleton, evaluation, baselines, remesh, fit and the full plan)
+# bit for bit between x86-64, aarch64 and armhf; build nuc_c.cpp for a bare-metal Cortex-M7
 # (arm-none-eabi, newlib) as an object, with and without exceptions, and report its size.
 # Usage: tools/cross.sh [work-dir] [host-build-dir]   (defaults: build-cross, build)
-#   The x86-64 reference links the host build's libnuc.a when there is one (tools/test.sh
+#   The x86-64 reference links the host build's libnuc.a when it is current (tools/test.sh
 #   made it; -O3 there against -O1 here: without FMA contraction or fast-math the
 #   optimisation level does not change a result), else compiles nuc_c.cpp itself.
 #   NUC_CROSS_TESTS="doctest filter"   run only matching unit tests under qemu (-tc=...)
 #   NUC_CROSS_EXCLUDE="filters"         unit tests not run under qemu (-tce=...); the default
-#                                       leaves out the few brute-force-heavy cases (they run
-#                                       natively in tools/test.sh); "" runs them all
+#                                       leaves out the brute-force-heavy cases and the
+#                                       optimiser/plan suites (they run natively in
+#                                       tools/test.sh; the plan is compared bit for bit by
+#                                       c_determinism instead); "" runs them all
 #   NUC_CROSS_UNIT=0                    skip the unit tests (C tests and comparison only)
-# Cross builds are -O1 (qemu runs the code, speed does not matter). Debian 12 packages are
-# installed with apt-get if missing. Prints one line per step with its time.
+# Bounded for CI: no CMake cross builds. Each target compiles nuc_c.cpp once (-O1, PIC,
+# hidden visibility: the flags of CMake's nuc_objects) and every program of that target
+# links that one object; the unit tests (aarch64 only) are one translation unit; two
+# independent compiles or runs go at a time (2 cores). armhf runs c_api, c_memory and the
+# comparison (c_stages, ~100 s under qemu, runs on aarch64 and natively).
+# Debian 12 packages are installed with apt-get if missing. Prints each step with its time;
+# exits non-zero on any failure or any difference from the x86-64 results.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -21,128 +29,212 @@ tools/deps.sh g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user gcc-arm-no
   libstdc++-arm-none-eabi-newlib
 W=${1:-build-cross}
 case "$W" in /*) ;; *) W="$ROOT/$W" ;; esac
-mkdir -p "$W/inc"
+HOST=${2:-build}
+case "$HOST" in /*) ;; *) HOST="$ROOT/$HOST" ;; esac
+mkdir -p "$W/inc" "$W/log"
 SADDLE="$ROOT/../shared/data/remeshed_saddle.stl"
 T0=$SECONDS
 step_start=$SECONDS
 step() { echo "== cross: $1"; step_start=$SECONDS; }
 done_step() { echo "   ($(( SECONDS - step_start )) s)"; }
 
+# Two jobs at a time: `job NAME command...` starts one in the background (output to
+# $W/log/NAME.log), `jobs_wait` waits for all, prints each one's time and fails (showing the
+# log's tail) if any failed.
+job_names=() job_pids=()
+job() {
+  local name=$1; shift
+  ( s=$SECONDS; "$@" >"$W/log/$name.log" 2>&1; rc=$?; echo "$(( SECONDS - s ))" >"$W/log/$name.time"; exit $rc ) &
+  job_names+=("$name"); job_pids+=($!)
+}
+jobs_wait() {
+  local i failed=0
+  for i in "${!job_pids[@]}"; do
+    if wait "${job_pids[$i]}"; then
+      echo "   ${job_names[$i]}: $(cat "$W/log/${job_names[$i]}.time") s"
+    else
+      echo "   ${job_names[$i]}: FAILED; the end of $W/log/${job_names[$i]}.log:"
+      tail -25 "$W/log/${job_names[$i]}.log"; failed=1
+    fi
+  done
+  job_names=() job_pids=()
+  [ $failed = 0 ]
+}
+
 # Header-only dependencies for the cross compilers: only the headers themselves, never the
 # host's /usr/include (its glibc headers are x86-64's).
 ln -sf /usr/include/nanoflann.hpp "$W/inc/nanoflann.hpp"
 ln -sfn /usr/include/doctest "$W/inc/doctest"
-
-# x86-64 reference for the bit-for-bit comparison (plain host build of the same program)
-step "x86-64 reference run of tests/c_determinism.c"
-mkdir -p "$W/x86_64"
-HOST=${2:-build}
-case "$HOST" in /*) ;; *) HOST="$ROOT/$HOST" ;; esac
-if [ -f "$HOST/libnuc.a" ] && [ "$HOST/libnuc.a" -nt nuc.hpp ] && [ "$HOST/libnuc.a" -nt nuc_c.cpp ] &&
-   ! grep -q '^NUC_SANITIZE:BOOL=ON' "$HOST/CMakeCache.txt"; then
-  REF_LIB="$HOST/libnuc.a"
-else
-  g++ -std=c++17 -O1 -ffp-contract=off -I. -I/usr/include/eigen3 -isystem "$W/inc" -c nuc_c.cpp -o "$W/x86_64/nuc_c.o"
-  REF_LIB="$W/x86_64/nuc_c.o"
-fi
-echo "   reference library: $REF_LIB"
-gcc -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$REF_LIB" -lstdc++ -lm \
-    -o "$W/x86_64/c_determinism"
-"$W/x86_64/c_determinism" "$SADDLE" >"$W/x86_64/determinism.txt"
-done_step
+INC=(-I"$ROOT" -isystem /usr/include/eigen3 -isystem "$W/inc")
+LIBFLAGS=(-std=c++17 -O1 -ffp-contract=off -Wall -Wextra -Wno-psabi -fPIC -fvisibility=hidden
+          -fvisibility-inlines-hidden -DNUC_BUILDING_SHARED "${INC[@]}")
+CFLAGS=(-std=c99 -O1 -ffp-contract=off -Wall -Wextra -Werror -pedantic -I"$ROOT" -DNUC_SOURCE_DIR="\"$ROOT\"")
+C_TESTS="c_api c_stages c_memory c_determinism"
 
 # -fno-rtti needs the core free of dynamic_cast/typeid; until it is, the firmware builds
 # drop -fno-rtti (and say where) but keep -fno-exceptions, which is the hard requirement.
 NOEXC=(-fno-exceptions -fno-rtti)
-rtti_uses=$(grep -n 'dynamic_cast\|typeid' src/*.hpp || true)
+rtti_uses=$(grep -n 'dynamic_cast\|typeid' src/*.hpp | grep -v '^[^:]*:[0-9]*:[[:space:]]*//' || true)
 if [ -n "$rtti_uses" ]; then
   echo "   note: RTTI still used, so -fno-rtti is left out: $rtti_uses"
   NOEXC=(-fno-exceptions)
 fi
 
-step "x86-64 firmware configuration: ${NOEXC[*]} (NUC_NO_NANOFLANN), the C tests"
-mkdir -p "$W/noexc"
-g++ -std=c++17 -O1 "${NOEXC[@]}" -ffp-contract=off -I. -I/usr/include/eigen3 -c nuc_c.cpp -o "$W/noexc/nuc_c.o"
-if nm -C "$W/noexc/nuc_c.o" | grep -q nanoflann; then echo "nanoflann is still compiled in"; exit 1; fi
-for t in c_api c_stages c_determinism; do
-  gcc -std=c99 -O1 -DNUC_SOURCE_DIR="\"$ROOT\"" -I. "tests/$t.c" "$W/noexc/nuc_c.o" -lstdc++ -lm -o "$W/noexc/$t"
-done
-(cd "$W/noexc" && ./c_api && ./c_stages)
-"$W/noexc/c_determinism" "$SADDLE" >"$W/noexc/determinism.txt"
-if cmp -s "$W/x86_64/determinism.txt" "$W/noexc/determinism.txt"; then
-  echo "   same results as the default build, bit for bit (nuc's kd-tree in place of nanoflann)"
+# The unit tests as one translation unit: each test file in a namespace of its own (their
+# file-local helpers share names), after every header they include, so that those
+# includes inside the namespaces are no-ops. The file list is CMake's NUC_TEST_SOURCES.
+test_sources=$(sed -n '/set(NUC_TEST_SOURCES/,/)/{s/^[[:space:]]*\(tests\/test_[a-z0-9_]*\.cpp\).*/\1/p}' CMakeLists.txt)
+[ -n "$test_sources" ] || { echo "no NUC_TEST_SOURCES in CMakeLists.txt"; exit 1; }
+{
+  echo "// generated by tools/cross.sh: tests/main.cpp and NUC_TEST_SOURCES as one translation unit"
+  echo "#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN"
+  echo "#include <doctest/doctest.h>"
+  # shellcheck disable=SC2086
+  grep -h '^#include' $test_sources tests/testutil.hpp | sort -u
+  i=0
+  for f in $test_sources; do
+    echo "namespace nuc_unity_$i {"; echo "#include \"$ROOT/$f\""; echo "}"; i=$((i + 1))
+  done
+} >"$W/unit_tests.cpp"
+
+build_lib() {  # build_lib CXX DIR [flags]: nuc_c.o of one target
+  local cxx=$1 dir=$2; shift 2
+  mkdir -p "$dir" && "$cxx" "${LIBFLAGS[@]}" "$@" -c nuc_c.cpp -o "$dir/nuc_c.o"
+}
+build_c_tests() {  # build_c_tests CC CXX DIR: the C tests and libnuc.so over DIR/nuc_c.o
+  local cc=$1 cxx=$2 dir=$3 t
+  for t in $C_TESTS; do
+    "$cc" "${CFLAGS[@]}" -c "tests/$t.c" -o "$dir/$t.o"
+    "$cxx" "$dir/$t.o" "$dir/nuc_c.o" -lm -o "$dir/$t"
+  done
+  "$cxx" -shared -Wl,--version-script="$ROOT/nuc_c.map" -Wl,-soname,libnuc.so.0 "$dir/nuc_c.o" -o "$dir/libnuc.so"
+}
+build_unit() {  # build_unit CXX DIR: nuc_tests over DIR/nuc_c.o
+  local cxx=$1 dir=$2
+  "$cxx" -std=c++17 -O1 -ffp-contract=off -Wno-psabi -I"$ROOT/tests" "${INC[@]}" -DNUC_SOURCE_DIR="\"$ROOT\"" \
+         -c "$W/unit_tests.cpp" -o "$dir/unit_tests.o"
+  "$cxx" "$dir/unit_tests.o" "$dir/nuc_c.o" -o "$dir/nuc_tests"
+}
+run_c_tests() {  # run_c_tests DIR "TESTS" [emulator...]: C tests, then c_determinism's output
+  local dir=$1 tests=$2 t; shift 2
+  for t in $tests; do
+    (cd "$dir" && "$@" "./$t" | tail -1)
+  done
+  (cd "$dir" && "$@" ./c_determinism "$SADDLE" >determinism.txt)
+}
+exports_only_nuc() {  # the cross libnuc.so exports the C ABI only, like the host's
+  local so=$1 nm=$2
+  if "$nm" -D --defined-only "$so" | awk '{print $NF}' | grep -v '^nuc_'; then
+    echo "$so exports symbols outside the C ABI"; return 1
+  fi
+  echo "   $(basename "$(dirname "$so")")/libnuc.so: $("$nm" -D --defined-only "$so" | grep -c ' nuc_') symbols, all nuc_*"
+}
+
+step "x86-64 reference run of tests/c_determinism.c"
+mkdir -p "$W/x86_64"
+if [ -f "$HOST/libnuc.a" ] && [ "$HOST/libnuc.a" -nt nuc.hpp ] && [ "$HOST/libnuc.a" -nt nuc_c.cpp ] &&
+   ! grep -q '^NUC_SANITIZE:BOOL=ON' "$HOST/CMakeCache.txt"; then
+  REF_LIB="$HOST/libnuc.a"
 else
-  echo "   results differ from the default build:"; diff "$W/x86_64/determinism.txt" "$W/noexc/determinism.txt" || true
+  g++ "${LIBFLAGS[@]}" -c nuc_c.cpp -o "$W/x86_64/nuc_c.o"
+  REF_LIB="$W/x86_64/nuc_c.o"
 fi
+echo "   reference library: $REF_LIB"
+gcc "${CFLAGS[@]}" tests/c_determinism.c "$REF_LIB" -lstdc++ -lm -o "$W/x86_64/c_determinism"
+"$W/x86_64/c_determinism" "$SADDLE" >"$W/x86_64/determinism.txt"
+done_step
+
+A64=aarch64-linux-gnu HF=arm-linux-gnueabihf
+QA64=(qemu-aarch64 -L /usr/$A64) QHF=(qemu-arm -L /usr/$HF)
+
+step "compile nuc_c.cpp (-O1) for aarch64 and armhf"
+job aarch64-lib build_lib $A64-g++ "$W/$A64"
+job armhf-lib build_lib $HF-g++ "$W/$HF"
+jobs_wait
+done_step
+
+step "compile: aarch64 unit tests (one TU, -O1), x86-64 firmware configuration (${NOEXC[*]}, NUC_NO_NANOFLANN)"
+[ "${NUC_CROSS_UNIT:-1}" = 1 ] && job aarch64-unit build_unit $A64-g++ "$W/$A64"
+job x86_64-noexc-lib build_lib g++ "$W/noexc" "${NOEXC[@]}"
+jobs_wait
+if nm -C "$W/noexc/nuc_c.o" | grep -q nanoflann; then echo "nanoflann is still compiled in"; exit 1; fi
+done_step
+
+step "link the C tests and libnuc.so for each target"
+build_c_tests $A64-gcc $A64-g++ "$W/$A64"
+build_c_tests $HF-gcc $HF-g++ "$W/$HF"
+build_c_tests gcc g++ "$W/noexc"
+file -b "$W/$A64/c_api" | cut -d, -f1-2
+file -b "$W/$HF/c_api" | cut -d, -f1-2
+exports_only_nuc "$W/$A64/libnuc.so" $A64-nm
+exports_only_nuc "$W/$HF/libnuc.so" $HF-nm
 done_step
 
 # brute-force checks that take minutes under qemu at -O1 (measured: 190 s, 120 s, 60 s, 27 s),
-# and the optimiser's and plan's own suites (minutes each under qemu; the plan's result is
-# compared bit for bit by tests/c_determinism.c instead)
+# and the optimiser's and plan's own suites (minutes each under qemu)
 CROSS_EXCLUDE_DEFAULT="bspline: point inversion*,bspline: sampling is area-uniform*,bspline: the frontal bunny patch*"
 CROSS_EXCLUDE_DEFAULT+=",optimise_path:*,plan_path:*,IncrementalCoverage:*,coverage state:*"
+unit_filter=()
+[ -n "${NUC_CROSS_TESTS:-}" ] && unit_filter=("-tc=$NUC_CROSS_TESTS")
+exclude=${NUC_CROSS_EXCLUDE-$CROSS_EXCLUDE_DEFAULT}
+[ -n "$exclude" ] && unit_filter+=("-tce=$exclude")
+run_unit() { (cd "$W/$A64" && "${QA64[@]}" ./nuc_tests "${unit_filter[@]}" | tail -3); }
 
-build_linux() {  # build_linux TRIPLE QEMU_CPU_NAME
-  local triple=$1 qemu=$2 dir="$W/$1"
-  step "$triple: configure and build (-O1): library, C tests, unit tests"
-  cmake -S . -B "$dir" -DCMAKE_SYSTEM_NAME=Linux -DCMAKE_SYSTEM_PROCESSOR="${triple%%-*}" \
-        -DCMAKE_C_COMPILER="$triple-gcc" -DCMAKE_CXX_COMPILER="$triple-g++" \
-        -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 -DCMAKE_C_FLAGS_RELEASE=-O1 -DCMAKE_CXX_FLAGS=-Wno-psabi \
-        -DNANOFLANN_INCLUDE_DIR="$W/inc" -DDOCTEST_INCLUDE_DIR="$W/inc" -DNUC_BUILD_CLI=OFF \
-        -DCMAKE_CROSSCOMPILING_EMULATOR="qemu-$qemu;-L;/usr/$triple" >/dev/null
-  local targets="nuc_c_api_test nuc_c_stages_test nuc_c_memory_test nuc_shared"
-  [ "${NUC_CROSS_UNIT:-1}" = 1 ] && targets="$targets nuc_tests"
-  cmake --build "$dir" -j2 --target $targets
-  "$triple-gcc" -std=c99 -O1 -Wall -Wextra -pedantic -I. tests/c_determinism.c "$dir/libnuc.a" -lstdc++ -lm \
-      -o "$dir/c_determinism"
-  file -b "$dir/nuc_tests" | cut -d, -f1-2
-  done_step
-
-  step "$triple: tests under qemu-$qemu"
-  for t in nuc_c_api_test nuc_c_stages_test nuc_c_memory_test; do
-    (cd "$dir" && "qemu-$qemu" -L "/usr/$triple" "./$t" | tail -1)
-  done
-  local filter=()
-  [ -n "${NUC_CROSS_TESTS:-}" ] && filter=("-tc=$NUC_CROSS_TESTS")
-  local exclude=${NUC_CROSS_EXCLUDE-$CROSS_EXCLUDE_DEFAULT}
-  [ -n "$exclude" ] && filter+=("-tce=$exclude")
-  if [ "${NUC_CROSS_UNIT:-1}" = 1 ]; then
-    local t=$SECONDS
-    (cd "$dir" && "qemu-$qemu" -L "/usr/$triple" ./nuc_tests "${filter[@]}" | tail -4)
-    echo "   unit tests under qemu: $(( SECONDS - t )) s"
-  fi
-  "qemu-$qemu" -L "/usr/$triple" "$dir/c_determinism" "$SADDLE" >"$dir/determinism.txt"
-  done_step
+# Under qemu c_stages takes ~100 s at -O1 (it is run on aarch64, and natively in the
+# firmware configuration); the rest fits in the same time on the other core.
+run_rest() {
+  [ "${NUC_CROSS_UNIT:-1}" = 1 ] && { echo "aarch64 unit tests:"; run_unit; }
+  echo "aarch64:"; run_c_tests "$W/$A64" "c_api c_memory" "${QA64[@]}"
+  echo "armhf:"; run_c_tests "$W/$HF" "c_api c_memory" "${QHF[@]}"
+  echo "x86-64 firmware configuration:"; run_c_tests "$W/noexc" "c_api c_stages c_memory"
 }
+step "run: C tests and unit tests under qemu-aarch64, C tests under qemu-arm, the firmware configuration"
+job aarch64-c_stages bash -c 'cd "$1" && "${@:2}" ./c_stages | tail -1' _ "$W/$A64" "${QA64[@]}"
+job others run_rest
+jobs_wait
+sed 's/^/   /' "$W/log/aarch64-c_stages.log" "$W/log/others.log"
+done_step
 
-build_linux aarch64-linux-gnu aarch64
-build_linux arm-linux-gnueabihf arm
-
-step "bit-for-bit: x86-64 vs aarch64 vs armhf (tests/c_determinism.c)"
+step "bit-for-bit: tests/c_determinism.c on x86-64 (reference) against aarch64, armhf, x86-64 firmware configuration"
 cat "$W/x86_64/determinism.txt"
-cmp "$W/x86_64/determinism.txt" "$W/aarch64-linux-gnu/determinism.txt"
-echo "   aarch64: identical"
-if cmp -s "$W/x86_64/determinism.txt" "$W/arm-linux-gnueabihf/determinism.txt"; then
-  echo "   armhf: identical"
-else
-  echo "   armhf: differs (reported, not required):"; diff "$W/x86_64/determinism.txt" "$W/arm-linux-gnueabihf/determinism.txt" || true
-fi
+# required: aarch64 (the issue's check) and the firmware configuration (nuc's kd-tree in
+# place of nanoflann must find the same points); armhf is reported. 32-bit ARM's NEON has
+# no double-precision lanes, so Eigen does not vectorise doubles there and sums in another
+# order than on x86-64 (SSE2) and aarch64 (NEON), both two lanes wide: an x86-64 build with
+# -DEIGEN_DONT_VECTORIZE matched armhf on all lines but the B-spline fit's (measured).
+status=0
+for t in $A64 noexc $HF; do
+  if cmp -s "$W/x86_64/determinism.txt" "$W/$t/determinism.txt"; then
+    echo "   $t: identical ($(wc -l <"$W/$t/determinism.txt") lines, cmp)"
+  elif [ $t = $HF ]; then
+    echo "   $t: differs from x86-64 (reported, not required): $(diff "$W/x86_64/determinism.txt" "$W/$t/determinism.txt" | grep -c '^>') of $(wc -l <"$W/$t/determinism.txt") lines"
+  else
+    echo "   $t: DIFFERS from x86-64:"; diff "$W/x86_64/determinism.txt" "$W/$t/determinism.txt" || true; status=1
+  fi
+done
+[ $status = 0 ]
 done_step
 
 step "bare metal: arm-none-eabi-g++ nuc_c.cpp for Cortex-M7 (newlib): object and linked image sizes"
 CPU=(-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard)
 M7=(-std=c++17 "${CPU[@]}" -Os -ffunction-sections -fdata-sections -ffp-contract=off -Wno-psabi -DNUC_NO_THREADS
-    -DNDEBUG -I. -isystem /usr/include/eigen3 -isystem "$W/inc")
-arm-none-eabi-gcc -std=c99 "${CPU[@]}" -Os -Wall -Wextra -pedantic -I. -c examples/c/firmware.c -o "$W/firmware.o"
+    -DNDEBUG "${INC[@]}")
+m7_object() {  # without exceptions nuc.hpp defines NUC_NO_NANOFLANN itself (nanoflann throws)
+  local mode=$1; shift
+  arm-none-eabi-g++ "${M7[@]}" "$@" -c nuc_c.cpp -o "$W/nuc_c_m7_$mode.o"
+}
+job m7-exceptions m7_object exceptions -fexceptions
+job m7-no-exceptions m7_object no-exceptions "${NOEXC[@]}"
+jobs_wait
+arm-none-eabi-gcc -std=c99 "${CPU[@]}" -Os -Wall -Wextra -Werror -pedantic -I. -c examples/c/firmware.c -o "$W/firmware.o"
 for mode in exceptions no-exceptions; do
   if [ $mode = exceptions ]; then flags=(-fexceptions); else flags=("${NOEXC[@]}"); fi
-  # without exceptions nuc.hpp defines NUC_NO_NANOFLANN itself (nanoflann throws)
-  if ! arm-none-eabi-g++ "${M7[@]}" "${flags[@]}" -c nuc_c.cpp -o "$W/nuc_c_m7_$mode.o" 2>"$W/$mode.log"; then
-    echo "   ${flags[*]}: nuc_c.cpp does not compile:"; grep -m5 error "$W/$mode.log"; exit 1
-  fi
   arm-none-eabi-g++ "${CPU[@]}" "${flags[@]}" --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections \
-      "$W/firmware.o" "$W/nuc_c_m7_$mode.o" -o "$W/firmware_$mode.elf" 2>"$W/link_$mode.log" || {
-    cat "$W/link_$mode.log"; exit 1; }
+      "$W/firmware.o" "$W/nuc_c_m7_$mode.o" -o "$W/firmware_$mode.elf" 2>"$W/log/link_$mode.log" || {
+    cat "$W/log/link_$mode.log"; exit 1; }
+  if [ $mode = no-exceptions ] && arm-none-eabi-nm -C "$W/nuc_c_m7_$mode.o" | grep -q '__cxa_throw\|nanoflann'; then
+    echo "   the no-exceptions object still throws or holds nanoflann"; exit 1
+  fi
   echo "   ${flags[*]}: the whole C ABI as an object, and examples/c/firmware.c linked (mesh + skeleton only):"
   arm-none-eabi-size "$W/nuc_c_m7_$mode.o" "$W/firmware_$mode.elf" | sed 's|'"$W"'/||'
 done

@@ -22,6 +22,13 @@ step() {  # step NAME: closes the previous step's timing line and opens a new on
 }
 done_step() { echo "   ($(( SECONDS - step_start )) s)"; }
 
+# The ThreadSanitizer build of nuc_c.cpp (the longest compile here) goes on the second core
+# while the other steps run; its step at the end waits for it.
+mkdir -p "$W/tsan"
+( g++ -std=c++17 -O1 -g -fsanitize=thread -ffp-contract=off -I. -I/usr/include/eigen3 -c nuc_c.cpp \
+      -o "$W/tsan/nuc_c.o" >"$W/tsan/build.log" 2>&1 ) &
+tsan_pid=$!
+
 step "library, C tests (build dir $build)"
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -97,7 +104,7 @@ done_step
 step "Python binding: tests with NumPy, without NumPy, examples"
 export NUC_LIBRARY="$LIBSO"
 /usr/bin/python3 -c 'import numpy' 2>/dev/null || { echo "python3-numpy missing for /usr/bin/python3"; exit 1; }
-/usr/bin/python3 bindings/python/tests/test_nuc.py 2>&1 | tail -4
+NUC_PYTHON_EXPECT_NUMPY=1 /usr/bin/python3 bindings/python/tests/test_nuc.py 2>&1 | tail -4
 NUC_PYTHON_NO_NUMPY=1 /usr/bin/python3 bindings/python/tests/test_nuc.py 2>&1 | tail -3
 # the first python3 on PATH, if it is another interpreter (e.g. pyenv, without NumPy)
 other=$(command -v python3 || true)
@@ -124,8 +131,7 @@ done
 done_step
 
 step "ThreadSanitizer: tests/c_threads.c (own handles per thread, one shared surface, cancel across threads)"
-mkdir -p "$W/tsan"
-g++ -std=c++17 -O1 -g -fsanitize=thread -ffp-contract=off -I. -I/usr/include/eigen3 -c nuc_c.cpp -o "$W/tsan/nuc_c.o"
+wait $tsan_pid || { cat "$W/tsan/build.log"; exit 1; }
 gcc -std=c11 -O1 -g -fsanitize=thread -Wall -Wextra -pedantic -Werror -I. tests/c_threads.c "$W/tsan/nuc_c.o" \
     -lstdc++ -lm -pthread -o "$W/tsan/c_threads"
 TSAN_OPTIONS="halt_on_error=1 exitcode=66" "$W/tsan/c_threads" "$SADDLE"

@@ -2,6 +2,8 @@
 //   nuc_remesh remesh IN OUT L [ITERATIONS] [FEATURE_DEG]   -> prints "cpu_s faces"
 //   nuc_remesh quality REF MESH L [SAMPLES]                -> prints one line of quality figures
 //   nuc_remesh stats IN                                     -> prints "faces mean_edge_length area bbox_diagonal"
+//   nuc_remesh bound IN [FEATURE_DEG]                       -> prints the smallest sector angle (degrees) at a
+//       polyline corner: any output that keeps the corners and polylines has a triangle angle at most this
 // CPU time covers remesh() alone (process CPU clock), not reading or writing.
 #define NUC_IMPLEMENTATION
 #include "nuc.hpp"
@@ -26,6 +28,57 @@ int main(int argc, char** argv) {
     const nuc::MeshQuality q = nuc::mesh_quality(in, 0, nullptr, 0);
     const Eigen::AlignedBox3d b = in.bounds();
     std::printf("%d %.9g %.9g %.9g\n", in.num_faces(), q.target_edge_length, in.area(), (b.max() - b.min()).norm());
+    return 0;
+  }
+  if (cmd == "bound") {
+    // Sectors: the faces around a corner between two consecutive feature/boundary edges.
+    // Every output triangle in a sector has its angle at the corner <= the sector angle.
+    const double deg = argc > 3 ? std::atof(argv[3]) : 60;
+    const double pi = 3.14159265358979323846;
+    const double cf = deg > 0 ? std::cos(deg * pi / 180) : -2;
+    nuc::Adjacency adj;
+    if (nuc::Status st = nuc::build_adjacency(in, adj); !st) return die(st.message);
+    std::vector<nuc::Vec3> fn(size_t(in.num_faces()));
+    for (nuc::Index f = 0; f < in.num_faces(); ++f) fn[f] = in.face_area_vector(f).normalized();
+    auto feature = [&](nuc::Index h) {
+      const nuc::Index o = adj.opposite[h];
+      return o == nuc::kNone || fn[adj.face_of[h]].dot(fn[adj.face_of[o]]) < cf;
+    };
+    std::vector<std::vector<nuc::Index>> out_he(size_t(in.num_vertices())), nb(size_t(in.num_vertices()));
+    for (nuc::Index h = 0; h < in.num_halfedges(); ++h) {
+      out_he[adj.source(in, h)].push_back(h);
+      if (feature(h) && (adj.opposite[h] == nuc::kNone || adj.opposite[h] > h)) {
+        nb[adj.source(in, h)].push_back(adj.target(in, h));
+        nb[adj.target(in, h)].push_back(adj.source(in, h));
+      }
+    }
+    double best = 180;
+    for (nuc::Index v = 0; v < in.num_vertices(); ++v) {
+      if (nb[v].empty()) continue;
+      bool corner = nb[v].size() != 2;
+      if (!corner) {
+        const nuc::Vec3 d1 = (in.positions[v] - in.positions[nb[v][0]]).normalized();
+        const nuc::Vec3 d2 = (in.positions[nb[v][1]] - in.positions[v]).normalized();
+        corner = d1.dot(d2) < 0.5;
+      }
+      if (!corner) continue;
+      // walk each sector from a half-edge whose clockwise neighbour edge is a polyline edge
+      for (nuc::Index h0 : out_he[v]) {
+        if (!feature(h0)) continue;  // h0 (v -> w) starts a sector on its face's side
+        double sum = 0;
+        nuc::Index h = h0;
+        for (size_t guard = 0; guard <= out_he[v].size(); ++guard) {
+          const nuc::Index p = adj.prev(in, h);  // the face's edge into v
+          const nuc::Vec3 a = in.positions[adj.target(in, h)] - in.positions[v];
+          const nuc::Vec3 b = in.positions[adj.source(in, p)] - in.positions[v];
+          sum += std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / pi;
+          if (feature(p)) break;
+          h = adj.opposite[p];
+        }
+        best = std::min(best, sum);
+      }
+    }
+    std::printf("%.4f\n", best);
     return 0;
   }
   if (argc < 5) return die("missing arguments");

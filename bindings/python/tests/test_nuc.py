@@ -69,6 +69,10 @@ class Basics(unittest.TestCase):
     def test_numpy_mode_is_what_was_asked(self):
         if os.environ.get("NUC_PYTHON_NO_NUMPY") == "1":
             self.assertFalse(nuc.HAVE_NUMPY)
+        if os.environ.get("NUC_PYTHON_EXPECT_NUMPY") == "1":  # tools/embedding.sh, /usr/bin/python3
+            self.assertTrue(nuc.HAVE_NUMPY)
+            self.assertTrue(isinstance(nuc.Mesh([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
+                                       .positions(), nuc.np.ndarray))
 
 
 class MeshTests(unittest.TestCase):
