@@ -518,7 +518,9 @@ struct RemeshReport {
 /// Explicit isotropic remeshing (Botsch & Kobbelt 2004): per iteration, split edges longer
 /// than 4/3·L, collapse edges shorter than 4/5·L, flip edges towards valence 6 (4 on
 /// boundaries), relax vertices tangentially (area-weighted centroid of their faces) and
-/// project them back onto the input. Features (see RemeshParams) and boundaries are kept
+/// project them back onto the input; after the last iteration, a clean-up flips and moves
+/// the vertices of the few triangles left with angles below 35 degrees where that raises
+/// them (flat pairs and free vertices only). Features (see RemeshParams) and boundaries are kept
 /// as polylines: their vertices move only along the input polylines (by arc length) and
 /// their corners never move. Components, boundary loops and genus are preserved.
 /// The input may hold polygons (fan-triangulated first); the output holds triangles.
@@ -1729,7 +1731,10 @@ struct PlanParams {
   /// Remeshing edge length L in metres (mesh units); 0 = automatic (see ResolutionParams).
   double edge_length = 0;
   ResolutionParams resolution;
-  SkeletonStrategy strategy = SkeletonStrategy::aligned;
+  /// The skeleton's strategy. `paper` (the default) gives both the lower Cost and the lower
+  /// T after optimisation on every benchmark surface (bench/table2): `aligned`'s long
+  /// straight runs meet the boundary at awkward angles and leave more to the optimiser.
+  SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
@@ -4893,6 +4898,15 @@ class Remesher {
     for_outgoing(v, [&](Index h) { worst = std::min(worst, min_sin2(q, P[corner[nxt(h)]], P[corner[prv(h)]])); });
     return worst;
   }
+  // Edges from v (at q) to its neighbours with length in [0.8, 4/3] L.
+  int fan_in_band(Index v, const Vec3& q) const {
+    int n = 0;
+    for_neighbours(v, [&](Index w) {
+      const double l2 = (P[w] - q).squaredNorm();
+      n += (l2 >= low2 && l2 <= high2) ? 1 : 0;
+    });
+    return n;
+  }
   void improve_vertex(Index v) {
     const Vec3 old = P[v];
     Vec3 c = Vec3::Zero(), nrm = Vec3::Zero();
@@ -4907,6 +4921,10 @@ class Remesher {
     Vec3 u = c / double(n) - old;
     u -= nrm * (nrm.dot(u) / nn);
     double best = fan_quality(v, old);
+    // a move may not push edges out of the length band, except one when that removes the
+    // last angle below 30 degrees from the fan (sin^2 30 = 1/4)
+    const int band = fan_in_band(v, old);
+    const bool bad_fan = best < 0.25;
     Vec3 best_p = old;
     Index best_hint = vhint[v];
     for (double t : {1.0, 0.5, 0.25}) {
@@ -4914,7 +4932,8 @@ class Remesher {
       Index hint = vhint[v];
       if (project) q = project_walk(q, hint);
       const double fq = fan_quality(v, q);
-      if (fq > best * 1.02 && fan_turns_less_than_60(v, q)) { best = fq; best_p = q; best_hint = hint; }
+      const int need = band - (bad_fan && fq >= 0.25 ? 1 : 0);
+      if (fq > best * 1.02 && fan_in_band(v, q) >= need && fan_turns_less_than_60(v, q)) { best = fq; best_p = q; best_hint = hint; }
     }
     P[v] = best_p;
     vhint[v] = best_hint;

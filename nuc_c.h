@@ -489,7 +489,7 @@ typedef struct nuc_plan_params {
   uint32_t struct_size;
   double tool_radius, tool_depth;  /* m: 0.02, 0.01 */
   double edge_length;              /* L, m; 0 = automatic (resolution search below) */
-  int32_t strategy;                /* nuc_strategy of the skeleton: NUC_STRATEGY_ALIGNED */
+  int32_t strategy;                /* nuc_strategy of the skeleton: NUC_STRATEGY_PAPER */
   double direction[3];             /* for NUC_STRATEGY_ALIGNED; 0 = automatic */
   uint64_t seed;                   /* seeds everything random (derived per stage): 1 */
   uint64_t eval_samples;           /* N of the final evaluation: 100 000 */

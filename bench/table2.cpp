@@ -131,8 +131,8 @@ void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::strin
   // turn-reducing strategy against `paper`: T at most 0.6x at equal or lower Cost
   std::printf("\n| surface | T aligned / T paper | Cost aligned / Cost paper | target (T <= 0.6x at <= Cost) |\n|---|---:|---:|---|\n");
   for (size_t i = 0; i + 1 < rows.size(); ++i) {
-    const PlanRow& a = rows[i];
-    const PlanRow& b = rows[i + 1];
+    const PlanRow& b = rows[i];  // paper
+    const PlanRow& a = rows[i + 1];  // aligned
     if (a.surface != b.surface || a.strategy != "aligned" || b.strategy != "paper" || !a.ok || !b.ok) continue;
     const double tr = a.r.turning / b.r.turning, cr = a.r.cost / b.r.cost;
     std::printf("| %s | %.2f | %.2f | %s |\n", a.surface.c_str(), tr, cr, tr <= 0.6 && cr <= 1 ? "ok" : "MISS");
@@ -216,11 +216,11 @@ int main() {
     rows.push_back(best);
 #ifdef NUC_BENCH_HAVE_OPTIMISER
     // ---- issue 6 block (optimiser helper): nuc's method = plan_path() with its defaults
-    // (automatic edge length, default iteration budget, seed 1), for the turn-reducing
-    // strategy `aligned` (the default) and for strategy `paper`; each result judged here
+    // (automatic edge length, default iteration budget, seed 1), for strategy `paper` (the
+    // default) and for the turn-reducing strategy `aligned`; each result judged here
     // by eval_params() (N = 10,000, seed 1) like every other row, plus the plan's own fresh
     // evaluation (N = 100,000, its derived seed).
-    for (SkeletonStrategy strat : {SkeletonStrategy::aligned, SkeletonStrategy::paper}) {
+    for (SkeletonStrategy strat : {SkeletonStrategy::paper, SkeletonStrategy::aligned}) {
       PlanRow pr;
       pr.surface = name;
       pr.strategy = strategy_name(strat);

@@ -263,7 +263,10 @@ struct PlanParams {
   /// Remeshing edge length L in metres (mesh units); 0 = automatic (see ResolutionParams).
   double edge_length = 0;
   ResolutionParams resolution;
-  SkeletonStrategy strategy = SkeletonStrategy::aligned;
+  /// The skeleton's strategy. `paper` (the default) gives both the lower Cost and the lower
+  /// T after optimisation on every benchmark surface (bench/table2): `aligned`'s long
+  /// straight runs meet the boundary at awkward angles and leave more to the optimiser.
+  SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the

@@ -81,7 +81,7 @@ int cmd_plan(const Args& args) {
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
       "  searched over L and, on built-in surfaces, over remeshing or the surface's own\n"
       "  tessellation; with --edge, --mesh picks, default remesh), coverage skeleton\n"
-      "  (--strategy aligned (default), paper or bfs),\n"
+      "  (--strategy paper (default), aligned or bfs),\n"
       "  stochastic optimisation, then a fresh evaluation with N samples (default 100000)\n"
       "  and a seed of its own. Deterministic for a seed with the default (iteration)\n"
       "  budget; --time S stops the optimiser after S seconds instead (not deterministic).\n"

@@ -1031,7 +1031,7 @@ if _has("nuc_plan"):
     _fn("nuc_plan", _c_int, _SURF, _P(_PlanParams), _PATH, _P(_PlanResult), _PATH, _MESH)
     __all__.append("plan")
 
-    def plan(surface, tool_radius=0.02, tool_depth=0.01, edge_length=0.0, strategy="aligned", seed=1,
+    def plan(surface, tool_radius=0.02, tool_depth=0.01, edge_length=0.0, strategy="paper", seed=1,
              progress=None, optimise=None, **options):
         """The whole pipeline on a surface: mesh at L (0 = automatic search), skeleton,
         optimisation, fresh evaluation. Returns the optimised Path with attributes

@@ -72,7 +72,7 @@ class Basics(unittest.TestCase):
         if os.environ.get("NUC_PYTHON_EXPECT_NUMPY") == "1":  # tools/embedding.sh, /usr/bin/python3
             self.assertTrue(nuc.HAVE_NUMPY)
             self.assertTrue(isinstance(nuc.Mesh([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)])
-                                       .positions(), nuc.np.ndarray))
+                                       .vertices, nuc.np.ndarray))
 
 
 class MeshTests(unittest.TestCase):
