@@ -1547,6 +1547,11 @@ struct OptimiseParams {
   /// angles at the three waypoints they affect (straightens the path where coverage
   /// does not care).
   bool smooth_ties = true;
+  /// Fraction of proposals that smooth: a waypoint moves part of the way (1/4 to all) to
+  /// the midpoint of its neighbours, kept if the objective does not get worse and the
+  /// turning angles get smaller (as smooth_ties). Lowers T, and the small wiggles that let a
+  /// pass graze a point's disc twice (n >= 3).
+  double smooth_fraction = 0.15;
   /// A waypoint where the path turns by more than this (degrees) is a fold-back; moves
   /// may not create one where the input path had none, nor make a path edge cross
   /// another (in the tangent plane; see optimise_path()).
@@ -10307,6 +10312,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     return error(Code::invalid_argument, "optimise: iterations_per_waypoint must be >= 0 and finite");
   if (!(prm.along_fraction >= 0 && prm.along_fraction <= 1) || !(prm.targeted_fraction >= 0 && prm.targeted_fraction <= 1))
     return error(Code::invalid_argument, "optimise: along_fraction and targeted_fraction must lie in [0, 1]");
+  if (!(prm.smooth_fraction >= 0 && prm.smooth_fraction <= 1))
+    return error(Code::invalid_argument, "optimise: smooth_fraction must lie in [0, 1]");
   if (prm.hot_spot_every < 0) return error(Code::invalid_argument, "optimise: hot_spot_every must be >= 0");
   if (prm.over_penalty < 0 || prm.over_penalty > 1000)
     return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
@@ -10477,51 +10484,66 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     if (j == kNone) j = Index(rng.below(size_t(W)));
     const Index f = fc.seg_first(j), l = fc.seg_last(j);
     if (f == l) continue;
-    // lateral direction at waypoint i (normal x path tangent)
-    auto frame = [&](Index i, Vec3& tg, Vec3& side) {
-      const Vec3& ni = fc.normal(i);
-      tg = fc.position(std::min(l, i + 1)) - fc.position(std::max(f, i - 1));
-      tg -= tg.dot(ni) * ni;
-      if (!(tg.norm() > 0)) return false;
-      tg.normalize();
-      side = ni.cross(tg);
-      return true;
-    };
-    Vec3 tg, side;
-    if (!frame(j, tg, side)) continue;
-    const double dist = prm.step * r * rng.uniform();
-    const bool section = prm.section_fraction > 0 && prm.section_max > 0 && rng.uniform() < prm.section_fraction;
-    const Index w = section ? Index(1 + rng.below(size_t(prm.section_max))) : 0;
-    bool along = false;
-    double s = 1;  // sign of the move along `side` (or along tg)
-    if (sign != 0) {
-      s = ((target - fc.position(j)).dot(side) >= 0 ? 1.0 : -1.0) * sign;
+    Index m1 = j;
+    bool bad = false, smooth_move = false;
+    if (prm.smooth_fraction > 0 && sign == 0 && j > f && j < l && rng.uniform() < prm.smooth_fraction) {
+      // smoothing move: towards the midpoint of the neighbours, kept only if the objective
+      // does not get worse and the path gets straighter (see OptimiseParams::smooth_fraction)
+      const Vec3 mid = 0.5 * (fc.position(j - 1) + fc.position(j + 1));
+      const double t = 0.25 + 0.75 * rng.uniform();
+      const SurfacePoint sp = surface.closest_point(fc.position(j) + t * (mid - fc.position(j)));
+      if (!finite3(sp.position)) continue;
+      m0 = j;
+      mc = 1;
+      mp.assign(1, sp.position);
+      mn.assign(1, sp.normal);
+      smooth_move = true;
     } else {
-      along = !section && rng.uniform() < prm.along_fraction;
-      s = rng.uniform() < 0.5 ? 1.0 : -1.0;
-    }
-    m0 = std::max(f, j - w);
-    const Index m1 = std::min(l, j + w);
-    mc = m1 - m0 + 1;
-    mp.resize(size_t(mc));
-    mn.resize(size_t(mc));
-    bool bad = false;
-    for (Index i = m0; i <= m1 && !bad; ++i) {
-      Vec3 dir;
-      if (i == j) {
-        dir = along ? tg : side;
+      // lateral direction at waypoint i (normal x path tangent)
+      auto frame = [&](Index i, Vec3& tg, Vec3& side) {
+        const Vec3& ni = fc.normal(i);
+        tg = fc.position(std::min(l, i + 1)) - fc.position(std::max(f, i - 1));
+        tg -= tg.dot(ni) * ni;
+        if (!(tg.norm() > 0)) return false;
+        tg.normalize();
+        side = ni.cross(tg);
+        return true;
+      };
+      Vec3 tg, side;
+      if (!frame(j, tg, side)) continue;
+      const double dist = prm.step * r * rng.uniform();
+      const bool section = prm.section_fraction > 0 && prm.section_max > 0 && rng.uniform() < prm.section_fraction;
+      const Index w = section ? Index(1 + rng.below(size_t(prm.section_max))) : 0;
+      bool along = false;
+      double s = 1;  // sign of the move along `side` (or along tg)
+      if (sign != 0) {
+        s = ((target - fc.position(j)).dot(side) >= 0 ? 1.0 : -1.0) * sign;
       } else {
-        Vec3 ti, si;
-        if (!frame(i, ti, si)) { bad = true; break; }
-        dir = si.dot(side) >= 0 ? si : Vec3(-si);
+        along = !section && rng.uniform() < prm.along_fraction;
+        s = rng.uniform() < 0.5 ? 1.0 : -1.0;
       }
-      // weight: 1 at j, falling as cos^2 to 0 one waypoint beyond the range
-      const double u = double(i - j) / double(w + 1);
-      const double c = std::cos(0.5 * pi * u);
-      const SurfacePoint sp = surface.closest_point(fc.position(i) + (s * dist * c * c) * dir);
-      if (!finite3(sp.position)) { bad = true; break; }
-      mp[size_t(i - m0)] = sp.position;
-      mn[size_t(i - m0)] = sp.normal;
+      m0 = std::max(f, j - w);
+      m1 = std::min(l, j + w);
+      mc = m1 - m0 + 1;
+      mp.resize(size_t(mc));
+      mn.resize(size_t(mc));
+      for (Index i = m0; i <= m1 && !bad; ++i) {
+        Vec3 dir;
+        if (i == j) {
+          dir = along ? tg : side;
+        } else {
+          Vec3 ti, si;
+          if (!frame(i, ti, si)) { bad = true; break; }
+          dir = si.dot(side) >= 0 ? si : Vec3(-si);
+        }
+        // weight: 1 at j, falling as cos^2 to 0 one waypoint beyond the range
+        const double u = double(i - j) / double(w + 1);
+        const double c = std::cos(0.5 * pi * u);
+        const SurfacePoint sp = surface.closest_point(fc.position(i) + (s * dist * c * c) * dir);
+        if (!finite3(sp.position)) { bad = true; break; }
+        mp[size_t(i - m0)] = sp.position;
+        mn[size_t(i - m0)] = sp.normal;
+      }
     }
     if (bad) continue;
     // edge length cap (keeps the crossing search local)
@@ -10530,7 +10552,7 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     if (bad) continue;
     const long long dev = fc.propose_range(m0, mc, mp.data(), mn.data());
     bool accept = dev < fc.dev();
-    if (!accept && dev == fc.dev() && prm.smooth_ties) {
+    if (!accept && dev == fc.dev() && (prm.smooth_ties || smooth_move)) {
       double before = 0, after = 0;
       for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) {
         const double a0 = turn_m(i, false), a1 = turn_m(i, true);

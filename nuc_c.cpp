@@ -560,6 +560,7 @@ void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
   op.along_fraction = p.along_fraction;
   op.targeted_fraction = p.targeted_fraction;
   op.smooth_ties = p.smooth_ties != 0;
+  op.smooth_fraction = p.smooth_fraction;
   op.fold_angle_deg = p.fold_angle_deg;
   op.progress_every = size_t(p.progress_every);
   op.even_samples = p.even_samples != 0;
@@ -1093,6 +1094,7 @@ void nuc_optimise_params_default(nuc_optimise_params* p) {
   p->along_fraction = d.along_fraction;
   p->targeted_fraction = d.targeted_fraction;
   p->smooth_ties = d.smooth_ties;
+  p->smooth_fraction = d.smooth_fraction;
   p->fold_angle_deg = d.fold_angle_deg;
   p->progress_every = d.progress_every;
   p->even_samples = d.even_samples;

@@ -470,6 +470,7 @@ typedef struct nuc_optimise_params {
   int32_t even_samples;             /* 1 */
   nuc_progress_fn progress;         /* stage "optimise"; non-zero return cancels */
   void* progress_user;
+  double smooth_fraction;           /* proposals moving a waypoint towards its neighbours' midpoint: 0.15 */
 } nuc_optimise_params;
 typedef struct nuc_optimise_report {
   uint32_t struct_size; /* set by the caller (sizeof) */

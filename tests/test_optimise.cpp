@@ -182,6 +182,33 @@ TEST_CASE("optimise_path: lowers the Cost on fresh samples, deterministic per se
   }
 }
 
+TEST_CASE("optimise_path: smoothing moves straighten the path without losing coverage") {
+  auto s = make_builtin_surface("saddle-middle");
+  const Tool tool;
+  const Path p = skeleton_of(*s, 0.1);
+  EvalParams ep;
+  ep.tool = tool;
+  ep.samples = 20000;
+  ep.seed = 77;
+  double T[2], cost[2];
+  for (int k = 0; k < 2; ++k) {
+    OptimiseParams op = small_budget(60000);
+    op.smooth_fraction = k == 0 ? 0.0 : 0.3;
+    Path out;
+    REQUIRE(optimise_path(*s, p, tool, op, out).ok());
+    EvalResult e;
+    REQUIRE(evaluate_coverage(*s, out, ep, e).ok());
+    T[k] = e.turning;
+    cost[k] = e.cost;
+  }
+  CAPTURE(T[0]);
+  CAPTURE(T[1]);
+  CAPTURE(cost[0]);
+  CAPTURE(cost[1]);
+  CHECK(T[1] < 0.95 * T[0]);
+  CHECK(cost[1] < 1.15 * cost[0]);
+}
+
 TEST_CASE("optimise_path: no new fold-backs, no new crossings") {
   const auto s = flat_square(0.2, 5);
   const Tool tool;
@@ -238,6 +265,11 @@ TEST_CASE("optimise_path: cancellation, budgets and bad arguments") {
   bad = small_budget(10);
   bad.fold_angle_deg = 0;
   CHECK(optimise_path(*s, p, tool, bad, out).code == Code::invalid_argument);
+  bad = small_budget(10);
+  bad.smooth_fraction = 1.5;
+  const Status sf = optimise_path(*s, p, tool, bad, out);
+  CHECK(sf.code == Code::invalid_argument);
+  CHECK(sf.message.find("smooth_fraction") != std::string::npos);
   Path one;
   one.waypoints.push_back(Waypoint{});
   one.end_segment();

@@ -12,7 +12,7 @@ tools/deps.sh valgrind python3-numpy pkg-config binutils
 build=${1:-build}
 case "$build" in /*) ;; *) build="$ROOT/$build" ;; esac
 W=$(mktemp -d /tmp/nuc-embedding.XXXXXX)
-trap 'kill ${tsan_pid:-} 2>/dev/null; rm -rf "$W"' EXIT
+trap 'kill ${tsan_pid:-} 2>/dev/null || true; rm -rf "$W"' EXIT
 SADDLE="$ROOT/../shared/data/remeshed_saddle.stl"
 T0=$SECONDS
 step_start=$SECONDS

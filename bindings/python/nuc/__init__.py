@@ -964,7 +964,7 @@ if _has("nuc_optimise"):
                     ("section_max", _i32), ("over_penalty", _i32), ("along_fraction", _dbl),
                     ("targeted_fraction", _dbl), ("smooth_ties", _i32), ("fold_angle_deg", _dbl),
                     ("progress_every", ctypes.c_uint64), ("even_samples", _i32), ("progress", _PROGRESS),
-                    ("progress_user", _vp)]
+                    ("progress_user", _vp), ("smooth_fraction", _dbl)]
 
     class _OptimiseReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),

@@ -142,8 +142,10 @@ class EvaluationTests(unittest.TestCase):
         self.assertTrue(all(on_saddle(5, r) for r in as_list(b.waypoints)))
         sp = nuc.baseline(self.s, "spiral", count=6)
         self.assertGreater(len(sp), 0)
+        # a mesh surface has no chart: the baseline fits one unless fit_chart=0
+        self.assertGreater(len(nuc.baseline(nuc.Surface.from_mesh(self.mesh), count=6)), 0)
         with self.assertRaises(nuc.Unsupported):
-            nuc.baseline(nuc.Surface.from_mesh(self.mesh))
+            nuc.baseline(nuc.Surface.from_mesh(self.mesh), fit_chart=0)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.baseline(self.s, "zigzag-spiral")
 
