@@ -3,6 +3,7 @@
 //   g++ -std=c++17 -I<nuc> -I/usr/include/eigen3 dropin.cpp -o dropin && ./dropin part.stl
 // Writes path.csv in the working directory.
 #include <cstdio>
+#include <memory>
 #include <string>
 
 #define NUC_IMPLEMENTATION            // in exactly one .cpp file of your project
@@ -22,12 +23,18 @@ static void move_tool(const nuc::Vec3& position, const nuc::Vec3& normal) {
 static int run() {
 nuc::Mesh mesh;
 if (nuc::Status st = nuc::read_mesh("part.stl", mesh); !st) return fail(st.message);
-nuc::Path path;
-if (nuc::Status st = nuc::coverage_skeleton(mesh, nuc::SkeletonParams{}, path); !st) return fail(st.message);
-for (const nuc::Waypoint& w : path.waypoints) move_tool(w.position, w.normal);   // mesh units, unit normal
-nuc::write_path_csv("path.csv", path);
-  std::printf("dropin: %zu waypoints, %zu valid poses, length %.6g\n", path.waypoints.size(), poses, path.length());
-  return poses == path.waypoints.size() && poses > 0 ? 0 : 1;
+std::unique_ptr<nuc::MeshSurface> surface;
+if (nuc::Status st = nuc::MeshSurface::create(mesh, surface); !st) return fail(st.message);
+nuc::PlanParams params;               // tool r = 0.02, d = 0.01 (mesh units); automatic resolution
+  params.optimise.iterations_per_waypoint = 30;  // not in the README: keeps the CI run short
+  params.eval_samples = 20000;
+nuc::PlanResult plan;                 // remesh -> skeleton -> optimise -> fresh evaluation
+if (nuc::Status st = nuc::plan_path(*surface, params, plan); !st) return fail(st.message);
+for (const nuc::Waypoint& w : plan.path.waypoints) move_tool(w.position, w.normal);   // unit normal
+nuc::write_path_csv("path.csv", plan.path);  // plan.eval: U, C, O, Max, Cost, L, T
+  std::printf("dropin: %zu waypoints, %zu valid poses, length %.6g, C %.1f %%, Cost %.3f\n", plan.path.waypoints.size(),
+              poses, plan.path.length(), 100 * plan.eval.C, plan.eval.cost);
+  return poses == plan.path.waypoints.size() && poses > 0 && plan.eval.C > 0.5 ? 0 : 1;
 }
 
 int main() { return run(); }
