@@ -6,10 +6,5 @@ cd "$(dirname "$0")/.."
 tools/deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNUC_BUILD_TESTS=OFF >/dev/null
 cmake --build build -j"$(nproc)" --target nuc_cli
-mkdir -p out
-if ./build/nuc plan --help >/dev/null 2>&1; then
-  ./build/nuc plan -o out
-else
-  ./build/nuc skeleton saddle-middle --edge 0.12 -o out/skeleton.csv
-  ./build/nuc eval saddle-middle out/skeleton.csv -r 0.02 -d 0.01
-fi
+# nuc plan with no SURFACE plans the built-in middle saddle (r = 0.02 m, d = 0.01 m)
+./build/nuc plan -o out
