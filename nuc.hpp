@@ -1747,6 +1747,9 @@ struct PlanParams {
   /// derived seed, so they are independent of each other. Same seed -> same result.
   uint64_t seed = 1;
   size_t eval_samples = 100000;   ///< N of the final, fresh evaluation
+  /// Budget: surfaces larger than this many tool discs (area / (pi r^2)) are refused
+  /// before any work with Code::budget_exceeded (the benchmark saddles are 80-200 discs).
+  double max_tool_discs = 1e6;
   /// Remeshing (paper Step 1); its target edge length is set by the plan. A MeshSurface is
   /// always remeshed from its own mesh. Other surfaces are remeshed from their
   /// tessellation at edge min(L/4, r/5) (isotropic in 3-D: the saddles' own tessellation
@@ -10621,6 +10624,19 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
   if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
   const double r = tool.radius;
+  {
+    // checked before any work: a tool far too small for the surface (often a unit mix-up,
+    // a part in millimetres with r in metres) would otherwise run for minutes first
+    const double discs = surface.area() / (3.14159265358979323846 * r * r);
+    if (!(prm.max_tool_discs > 0) || discs > prm.max_tool_discs) {
+      char b[320];
+      std::snprintf(b, sizeof b,
+                    "plan: the surface's area is %.3g tool discs (area %.4g, r = %.4g, both in mesh units), "
+                    "above max_tool_discs = %.3g; check the units of the mesh and of r",
+                    discs, surface.area(), r, prm.max_tool_discs);
+      return error(Code::budget_exceeded, b);
+    }
+  }
   res.optimise_seed = plan_optimise_seed(prm.seed);
   res.eval_seed = plan_eval_seed(prm.seed);
   const uint64_t search_seed = plan_search_seed(prm.seed);

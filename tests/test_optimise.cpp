@@ -343,6 +343,25 @@ TEST_CASE("plan_path: automatic resolution brackets U = O") {
   CHECK(chosen);
 }
 
+TEST_CASE("plan_path: a tool far too small for the surface is refused before any work") {
+  auto s = make_builtin_surface("saddle-flat");
+  PlanParams pp;
+  pp.tool.radius = 1e-5;  // a unit mix-up: ~3e8 tool discs
+  pp.tool.depth = 1e-5;
+  PlanResult res;
+  int calls = 0;
+  pp.progress = [&](const char*, double) { ++calls; return true; };
+  const Status st = plan_path(*s, pp, res);
+  CHECK(st.code == Code::budget_exceeded);
+  CHECK(st.message.find("tool discs") != std::string::npos);
+  CHECK(st.message.find("units") != std::string::npos);
+  CHECK(calls == 0);  // refused before any stage started
+  CHECK(res.resolution.empty());
+  pp.max_tool_discs = 0;
+  pp.tool.radius = 0.02;
+  CHECK(plan_path(*s, pp, res).code == Code::budget_exceeded);
+}
+
 TEST_CASE("plan_path: cancellation and bad parameters") {
   const SaddleSurface saddle(2.0, 0.06, "small saddle");
   PlanParams pp;

@@ -17,7 +17,7 @@
 #   NUC_CROSS_UNIT=0                    skip the unit tests (C tests and comparison only)
 # Bounded for CI: no CMake cross builds. Each target compiles nuc_c.cpp once (-O1, PIC,
 # hidden visibility: the flags of CMake's nuc_objects) and every program of that target
-# links that one object; the unit tests (aarch64 only) are one translation unit; two
+# links that one object; the unit tests (aarch64 and armhf) are one translation unit; two
 # independent compiles or runs go at a time (2 cores). armhf runs c_api, c_memory and the
 # comparison (c_stages, ~100 s under qemu, runs on aarch64 and natively).
 # Debian 12 packages are installed with apt-get if missing. Prints each step with its time;
@@ -153,8 +153,9 @@ job armhf-lib build_lib $HF-g++ "$W/$HF"
 jobs_wait
 done_step
 
-step "compile: aarch64 unit tests (one TU, -O1), x86-64 firmware configuration (${NOEXC[*]}, NUC_NO_NANOFLANN)"
+step "compile: aarch64 and armhf unit tests (one TU, -O1), x86-64 firmware configuration (${NOEXC[*]}, NUC_NO_NANOFLANN)"
 [ "${NUC_CROSS_UNIT:-1}" = 1 ] && job aarch64-unit build_unit $A64-g++ "$W/$A64"
+[ "${NUC_CROSS_UNIT:-1}" = 1 ] && job armhf-unit build_unit $HF-g++ "$W/$HF"
 job x86_64-noexc-lib build_lib g++ "$W/noexc" "${NOEXC[@]}"
 jobs_wait
 if nm -C "$W/noexc/nuc_c.o" | grep -q nanoflann; then echo "nanoflann is still compiled in"; exit 1; fi
@@ -179,6 +180,7 @@ unit_filter=()
 exclude=${NUC_CROSS_EXCLUDE-$CROSS_EXCLUDE_DEFAULT}
 [ -n "$exclude" ] && unit_filter+=("-tce=$exclude")
 run_unit() { (cd "$W/$A64" && "${QA64[@]}" ./nuc_tests "${unit_filter[@]}" | tail -3); }
+run_unit_hf() { (cd "$W/$HF" && "${QHF[@]}" ./nuc_tests "${unit_filter[@]}" | tail -3); }
 
 # Under qemu c_stages takes ~100 s at -O1 (it is run on aarch64, and natively in the
 # firmware configuration); the rest fits in the same time on the other core.
@@ -186,9 +188,10 @@ run_rest() {
   [ "${NUC_CROSS_UNIT:-1}" = 1 ] && { echo "aarch64 unit tests:"; run_unit; }
   echo "aarch64:"; run_c_tests "$W/$A64" "c_api c_memory" "${QA64[@]}"
   echo "armhf:"; run_c_tests "$W/$HF" "c_api c_memory" "${QHF[@]}"
+  [ "${NUC_CROSS_UNIT:-1}" = 1 ] && { echo "armhf unit tests (32-bit size_t, no double SIMD):"; run_unit_hf; }
   echo "x86-64 firmware configuration:"; run_c_tests "$W/noexc" "c_api c_stages c_memory"
 }
-step "run: C tests and unit tests under qemu-aarch64, C tests under qemu-arm, the firmware configuration"
+step "run: C tests and unit tests under qemu-aarch64 and qemu-arm, the firmware configuration"
 job aarch64-c_stages bash -c 'cd "$1" && "${@:2}" ./c_stages | tail -1' _ "$W/$A64" "${QA64[@]}"
 job others run_rest
 jobs_wait
