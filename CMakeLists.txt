@@ -116,6 +116,25 @@ if(NUC_BUILD_TESTS)
     target_compile_definitions(nuc_${t}_test PRIVATE NUC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     add_test(NAME ${t} COMMAND nuc_${t}_test WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endforeach()
+  # c_determinism (hex digests of every stage; tools/cross.sh compares them across targets)
+  # and c_threads (threads with their own handles and one shared surface; ThreadSanitizer in
+  # tools/embedding.sh) run here too, so the sanitizer build covers them.
+  set(NUC_SADDLE_STL ${CMAKE_CURRENT_SOURCE_DIR}/../shared/data/remeshed_saddle.stl)
+  add_executable(nuc_c_determinism_test tests/c_determinism.c)
+  set_target_properties(nuc_c_determinism_test PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                        LINKER_LANGUAGE CXX)
+  target_compile_options(nuc_c_determinism_test PRIVATE -Wall -Wextra -Werror -pedantic)
+  target_link_libraries(nuc_c_determinism_test PRIVATE nuc_static)
+  add_test(NAME c_determinism COMMAND nuc_c_determinism_test ${NUC_SADDLE_STL})
+  find_package(Threads)
+  if(Threads_FOUND)
+    add_executable(nuc_c_threads_test tests/c_threads.c)
+    set_target_properties(nuc_c_threads_test PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                          LINKER_LANGUAGE CXX)
+    target_compile_options(nuc_c_threads_test PRIVATE -Wall -Wextra -Werror -pedantic)
+    target_link_libraries(nuc_c_threads_test PRIVATE nuc_static Threads::Threads)
+    add_test(NAME c_threads COMMAND nuc_c_threads_test ${NUC_SADDLE_STL})
+  endif()
 
   if(NUC_BUILD_CLI)
     add_test(NAME cli COMMAND ${CMAKE_COMMAND} -DNUC=$<TARGET_FILE:nuc_cli>
