@@ -2,8 +2,7 @@
 // boustrophedon, spiral and the coverage skeleton (strategy paper, no optimisation) on the
 // flat / middle / steep saddles and the frontal bunny, r = 0.02 m, d = 0.01 m, N = 10,000
 // samples (seed 1), with the paper's published figures beside ours.
-// Run through bench/table2 (the script), which defines NUC_BENCH_HAVE_REMESH when
-// src/30_remesh.hpp exists and NUC_BENCH_HAVE_OPTIMISER when the optimiser has landed.
+// Run through bench/table2 (the script). Also: nuc's method, plan_path() with its defaults.
 #define NUC_IMPLEMENTATION
 #include "nuc.hpp"
 
@@ -49,21 +48,15 @@ EvalParams eval_params() {
   return ep;
 }
 
-// The mesh the skeleton walks: the remesher's output at edge L when available (the paper's
-// Step 1), else the surface's own tessellation at edge L (near-equilateral, arc-length
-// graded on the analytic surfaces; the bunny patch as it is).
+// The mesh the skeleton walks: the remesher's output at edge L (the paper's Step 1), from
+// a fine tessellation of the surface.
 Status skeleton_mesh(const Surface& s, double L, Mesh& out, std::string& how) {
-#ifdef NUC_BENCH_HAVE_REMESH
   Mesh fine;
   if (Status st = s.tessellate(std::min(L / 4, 0.004), fine); !st) return st;
   RemeshParams rp;
   rp.target_edge_length = L;
   how = "remesh";
   return remesh(fine, rp, out);
-#else
-  how = "tessellate";
-  return s.tessellate(L, out);
-#endif
 }
 
 Row skeleton_row(const Surface& s, double L) {
@@ -87,7 +80,6 @@ Row skeleton_row(const Surface& s, double L) {
 }
 
 // ---- issue 6 block (optimiser helper) ------------------------------------------------
-#ifdef NUC_BENCH_HAVE_OPTIMISER
 struct PlanRow {
   std::string surface, strategy, error;
   PlanResult plan;
@@ -138,7 +130,6 @@ void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::strin
     std::printf("| %s | %.2f | %.2f | %s |\n", a.surface.c_str(), tr, cr, tr <= 0.6 && cr <= 1 ? "ok" : "MISS");
   }
 }
-#endif  // issue 6 block
 
 void print_row(const Row& row, const std::map<std::string, Paper>& paper) {
   auto it = paper.find(row.surface + "/" + row.method);
@@ -164,9 +155,7 @@ int main() {
   const std::vector<std::string> names{"saddle-flat", "saddle-middle", "saddle-steep", "bunny-front"};
   std::vector<Row> rows;
   std::vector<std::string> sweeps;
-#ifdef NUC_BENCH_HAVE_OPTIMISER
   std::vector<PlanRow> plan_rows;  // issue 6 block
-#endif
   for (const std::string& name : names) {
     Status st;
     std::unique_ptr<Surface> s = make_builtin_surface(name, &st);
@@ -206,15 +195,9 @@ int main() {
         std::snprintf(line, sizeof line, "| %s | %.2f r | – | – | – | – | – | – | – | %s |", name.c_str(), k, row.error.c_str());
       sweeps.push_back(line);
       if (row.ok && (!best.ok || row.r.cost < best.r.cost)) best = row;
-      if (name == "bunny-front") {
-#ifndef NUC_BENCH_HAVE_REMESH
-        break;  // without the remesher the bunny patch has one resolution: its own
-#endif
-      }
     }
     if (!best.ok) { best.surface = name; best.method = "skeleton"; best.error = "no resolution worked"; }
     rows.push_back(best);
-#ifdef NUC_BENCH_HAVE_OPTIMISER
     // ---- issue 6 block (optimiser helper): nuc's method = plan_path() with its defaults
     // (automatic edge length, default iteration budget, seed 1), for strategy `paper` (the
     // default) and for the turn-reducing strategy `aligned`; each result judged here
@@ -237,7 +220,6 @@ int main() {
       plan_rows.push_back(std::move(pr));
       std::fprintf(stderr, "  %s, nuc plan (%s): %.1f s\n", name.c_str(), strategy_name(strat), plan_rows.back().wall);
     }
-#endif
   }
 
   std::printf("## Table II, re-measured (r = 0.02 m, d = 0.01 m, N = 10,000 samples, seed 1)\n\n");
@@ -247,9 +229,7 @@ int main() {
   std::printf("\nPaper figures as quoted in the issue (– = not quoted); the paper's skeleton rows are its\n"
               "full method (skeleton + optimisation), ours is the plain skeleton (strategy paper).\n"
               "Sampling error of a rate p with N = 10,000: sqrt(p (1 - p) / N), about 0.4 points at p = 0.8.\n");
-#ifdef NUC_BENCH_HAVE_OPTIMISER
   print_plan_rows(plan_rows, paper);  // issue 6 block
-#endif
   std::printf("\n## Skeleton resolution sweep (edge L in units of r)\n\n");
   std::printf("| surface | L | U %% | C %% | O %% | Max | Cost | L m | T rad | mesh |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   for (const std::string& l : sweeps) std::printf("%s\n", l.c_str());
