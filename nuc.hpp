@@ -1467,6 +1467,9 @@ Status baseline_path(BaselineKind kind, const Surface& surface, const BaselinePa
 }  // namespace nuc
 // ---- 70_optimise.hpp -------------------------------------------------------
 #include <chrono>
+#if defined(__SSE2__) && !defined(NUC_NO_SIMD)
+#include <immintrin.h>  // the contact test of IncrementalCoverage::scan (NUC_NO_SIMD: plain C++)
+#endif
 namespace nuc {
 
 // [SECTION] Optimiser (paper Step 3)
@@ -1564,6 +1567,16 @@ struct OptimiseParams {
   /// least a spacing apart (greedy, in sampling order) until `samples` remain, so no
   /// gap of the path can hide between clumps of samples. false = plain uniform samples.
   bool even_samples = true;
+  /// After the last proposal, rounds the path's corners by this many rounds of corner
+  /// cutting (each edge keeps its middle half, the new points put on the surface; a
+  /// segment's two end points stay): the waypoints' count doubles per round, each corner's
+  /// angle is spread over two. Why: at a polyline corner the tool's disc leaves and
+  /// re-enters a thin sliver on the inner side (the points farther than r from the corner
+  /// but within r of both edges), so one pass counts twice there; on the benchmark
+  /// saddles two rounds cut the points with n >= 3 by 4-5x and lower both Cost and T.
+  /// The rounded path is kept only if its objective on 2x fresh samples is no worse
+  /// than the polyline's (OptimiseReport::rounded). 0 = keep the optimised polyline.
+  int round_corners = 2;
 };
 
 /// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
@@ -1641,12 +1654,13 @@ class IncrementalCoverage {
   std::vector<Index> slot_, chunk_;
   std::vector<double> masks_, gx_, gy_, gz_, gm_;
   std::vector<double> old_, new_, cx_, cy_, cz_;
+  std::vector<float> fpose_, fq_;  // single-precision copies for the SIMD contact test
+  std::vector<uint32_t> fmask_;
+  Vec3 box_lo_, box_hi_;           // the current chunk's candidate box
   std::vector<Index> cand_;
   bool has_before_ = false, has_after_ = false;
   Vec3 before_p_, before_n_, after_p_, after_n_;
   std::vector<std::pair<Index, int>> changed_;
-  std::vector<Vec3> poly_;
-  double shift_ = 0;
   size_t tests_ = 0;
 };
 
@@ -1664,6 +1678,7 @@ struct OptimiseReport {
   double cost_before = 0, cost_after = 0;  ///< on the optimiser's samples (its model)
   Index waypoints_before = 0, waypoints_after = 0;
   bool stopped_by_time = false;
+  bool rounded = false;             ///< the corner rounding was kept (OptimiseParams::round_corners)
   size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
   size_t hot_spots = 0;             ///< hot-spot samples found (OptimiseParams::hot_spot_every)
   std::vector<OptimiseTrace> trace;  ///< about 50 points over the run
@@ -1688,6 +1703,12 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
 /// Splits every path edge longer than max_length into equal parts, the new waypoints
 /// put on the surface (closest point, surface normal; facet/corner = kNone).
 Path refine_path(const Surface& surface, const Path& path, double max_length);
+
+/// Corner cutting: per segment of at least 3 waypoints, every edge (a, b) is replaced by
+/// its points at 1/4 and 3/4 (put on the surface: closest point and its normal), `rounds`
+/// times; the segment's first and last waypoints stay. New waypoints have facet and corner
+/// kNone. See OptimiseParams::round_corners.
+Path round_corners(const Surface& surface, const Path& path, int rounds);
 
 /// Area-uniform samples thinned to an even spread (see OptimiseParams::even_samples).
 void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out);
@@ -9838,6 +9859,38 @@ Path refine_path(const Surface& surface, const Path& p, double max_length) {
   return out;
 }
 
+Path round_corners(const Surface& surface, const Path& path, int rounds) {
+  Path cur = path;
+  for (int k = 0; k < rounds; ++k) {
+    Path next;
+    next.waypoints.reserve(2 * cur.waypoints.size());
+    for (Index s = 0; s < cur.num_segments(); ++s) {
+      const Index a = cur.segment_offsets[s], b = cur.segment_offsets[s + 1];
+      if (b - a < 3) {
+        for (Index j = a; j < b; ++j) next.waypoints.push_back(cur.waypoints[j]);
+      } else {
+        next.waypoints.push_back(cur.waypoints[a]);
+        for (Index j = a; j + 1 < b; ++j) {
+          const Vec3& p = cur.waypoints[j].position;
+          const Vec3& q = cur.waypoints[j + 1].position;
+          for (double t : {0.25, 0.75}) {
+            if ((j == a && t == 0.25) || (j + 2 == b && t == 0.75)) continue;  // next to a kept end
+            const SurfacePoint sp = surface.closest_point((1 - t) * p + t * q);
+            Waypoint w;
+            w.position = finite3(sp.position) ? sp.position : Vec3((1 - t) * p + t * q);
+            w.normal = finite3(sp.normal) ? sp.normal : cur.waypoints[j].normal;
+            next.waypoints.push_back(w);
+          }
+        }
+        next.waypoints.push_back(cur.waypoints[b - 1]);
+      }
+      next.end_segment();
+    }
+    cur = std::move(next);
+  }
+  return cur;
+}
+
 void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out) {
   out.clear();
   if (n == 0) return;
@@ -10013,17 +10066,132 @@ long long IncrementalCoverage::propose_range(Index j0, Index count, const Vec3* 
     slot_pose(m - 1, m, pos_[i], nrm_[i], &pos_[i + 1], &nrm_[i + 1], before_p_, before_n_);
   }
   if (has_after_) { after_p_ = pos_[hi + 1]; after_n_ = nrm_[hi + 1]; }
-  // the block's old polyline and the largest displacement: every old or new pose lies
-  // within `shift` of it, so samples farther than R + shift cannot change (culled in scan)
-  poly_.clear();
-  for (Index i = lo; i <= std::min(last, hi + 1); ++i) poly_.push_back(pos_[i]);
-  shift_ = 0;
-  for (Index i = 0; i < count; ++i) shift_ = std::max(shift_, (pp_[size_t(i)] - pos_[j0 + i]).norm());
   const double r2 = tool_.radius * tool_.radius, d = tool_.depth;
   pdev_ = dev_ + scan(no, nn, r2, d);
   pending_ = true;
   return pdev_;
 }
+
+// ---- The contact test in single precision (IncrementalCoverage::scan) -----------------
+// For n candidates (a multiple of 8; coordinates relative to an origin, q[0..n) x, then
+// y, then z) and np poses (6 floats each: position relative to the same origin, normal),
+// writes per candidate the bit masks of the poses whose test passes (lo: poses 0..31,
+// hi: 32..63) and `unsure` != 0 where some pair lay within tol_h of |h| = d or within
+// tol_l of lat = r^2: there rounding could differ from the exact double test, which the
+// caller then runs instead. So the result never depends on the SIMD level.
+namespace detail {
+struct ContactBatch {
+  const float* q = nullptr;
+  size_t n = 0;
+  const float* pose = nullptr;
+  Index np = 0;
+  float d = 0, r2 = 0, tol_h = 0, tol_l = 0;
+  uint32_t *lo = nullptr, *hi = nullptr, *unsure = nullptr;
+};
+
+inline void contact_scalar(const ContactBatch& b) {
+  for (size_t c = 0; c < b.n; ++c) {
+    const float qx = b.q[c], qy = b.q[b.n + c], qz = b.q[2 * b.n + c];
+    uint32_t lo = 0, hi = 0, un = 0;
+    for (Index m = 0; m < b.np; ++m) {
+      const float* P = b.pose + 6 * size_t(m);
+      const float wx = qx - P[0], wy = qy - P[1], wz = qz - P[2];
+      const float hh = wx * P[3] + wy * P[4] + wz * P[5];
+      const float lat = wx * wx + wy * wy + wz * wz - hh * hh;
+      const float ah = std::abs(hh);
+      const uint32_t in = (ah <= b.d && lat <= b.r2) ? 1u : 0u;
+      un |= (std::abs(ah - b.d) <= b.tol_h || std::abs(lat - b.r2) <= b.tol_l) ? 1u : 0u;
+      if (m < 32) lo |= in << m; else hi |= in << (m - 32);
+    }
+    b.lo[c] = lo; b.hi[c] = hi; b.unsure[c] = un;
+  }
+}
+
+#if defined(__SSE2__) && !defined(NUC_NO_SIMD)
+#define NUC_CONTACT_SIMD 1
+inline void contact_sse2(const ContactBatch& b) {
+  const __m128 vd = _mm_set1_ps(b.d), vr2 = _mm_set1_ps(b.r2), th = _mm_set1_ps(b.tol_h), tl = _mm_set1_ps(b.tol_l);
+  const __m128 absmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  for (size_t c = 0; c < b.n; c += 4) {
+    const __m128 qx = _mm_loadu_ps(b.q + c), qy = _mm_loadu_ps(b.q + b.n + c), qz = _mm_loadu_ps(b.q + 2 * b.n + c);
+    __m128i lo = _mm_setzero_si128(), acc = _mm_setzero_si128(), un = _mm_setzero_si128(), bit = _mm_set1_epi32(1);
+    for (Index m = 0; m < b.np; ++m, bit = _mm_slli_epi32(bit, 1)) {
+      if (m == 32) { lo = acc; acc = _mm_setzero_si128(); bit = _mm_set1_epi32(1); }
+      const float* P = b.pose + 6 * size_t(m);
+      const __m128 wx = _mm_sub_ps(qx, _mm_set1_ps(P[0])), wy = _mm_sub_ps(qy, _mm_set1_ps(P[1])),
+                   wz = _mm_sub_ps(qz, _mm_set1_ps(P[2]));
+      const __m128 hh = _mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, _mm_set1_ps(P[3])), _mm_mul_ps(wy, _mm_set1_ps(P[4]))),
+                                   _mm_mul_ps(wz, _mm_set1_ps(P[5])));
+      const __m128 lat = _mm_sub_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, wx), _mm_mul_ps(wy, wy)), _mm_mul_ps(wz, wz)),
+                                    _mm_mul_ps(hh, hh));
+      const __m128 ah = _mm_and_ps(hh, absmask);
+      const __m128 in = _mm_and_ps(_mm_cmple_ps(ah, vd), _mm_cmple_ps(lat, vr2));
+      const __m128 near = _mm_or_ps(_mm_cmple_ps(_mm_and_ps(_mm_sub_ps(ah, vd), absmask), th),
+                                    _mm_cmple_ps(_mm_and_ps(_mm_sub_ps(lat, vr2), absmask), tl));
+      un = _mm_or_si128(un, _mm_castps_si128(near));
+      acc = _mm_or_si128(acc, _mm_and_si128(_mm_castps_si128(in), bit));
+    }
+    if (b.np <= 32) lo = acc, acc = _mm_setzero_si128();
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.lo + c), lo);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.hi + c), acc);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.unsure + c), un);
+  }
+}
+#endif
+
+// AVX2 (8 lanes), chosen at run time where the CPU has it: GCC and Clang on x86 only.
+#if defined(NUC_CONTACT_SIMD) && defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__)) && \
+    !defined(NUC_NO_AVX2_DISPATCH)
+#define NUC_CONTACT_AVX2 1
+__attribute__((target("avx2"))) inline void contact_avx2(const ContactBatch& b) {
+  const __m256 vd = _mm256_set1_ps(b.d), vr2 = _mm256_set1_ps(b.r2), th = _mm256_set1_ps(b.tol_h),
+               tl = _mm256_set1_ps(b.tol_l);
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  for (size_t c = 0; c < b.n; c += 8) {
+    const __m256 qx = _mm256_loadu_ps(b.q + c), qy = _mm256_loadu_ps(b.q + b.n + c), qz = _mm256_loadu_ps(b.q + 2 * b.n + c);
+    __m256i lo = _mm256_setzero_si256(), acc = _mm256_setzero_si256(), un = _mm256_setzero_si256(),
+            bit = _mm256_set1_epi32(1);
+    for (Index m = 0; m < b.np; ++m, bit = _mm256_slli_epi32(bit, 1)) {
+      if (m == 32) { lo = acc; acc = _mm256_setzero_si256(); bit = _mm256_set1_epi32(1); }
+      const float* P = b.pose + 6 * size_t(m);
+      const __m256 wx = _mm256_sub_ps(qx, _mm256_broadcast_ss(P)), wy = _mm256_sub_ps(qy, _mm256_broadcast_ss(P + 1)),
+                   wz = _mm256_sub_ps(qz, _mm256_broadcast_ss(P + 2));
+      const __m256 hh = _mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(wx, _mm256_broadcast_ss(P + 3)), _mm256_mul_ps(wy, _mm256_broadcast_ss(P + 4))),
+          _mm256_mul_ps(wz, _mm256_broadcast_ss(P + 5)));
+      const __m256 lat = _mm256_sub_ps(
+          _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz)),
+          _mm256_mul_ps(hh, hh));
+      const __m256 ah = _mm256_and_ps(hh, absmask);
+      const __m256 in = _mm256_and_ps(_mm256_cmp_ps(ah, vd, _CMP_LE_OQ), _mm256_cmp_ps(lat, vr2, _CMP_LE_OQ));
+      const __m256 near = _mm256_or_ps(_mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(ah, vd), absmask), th, _CMP_LE_OQ),
+                                       _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(lat, vr2), absmask), tl, _CMP_LE_OQ));
+      un = _mm256_or_si256(un, _mm256_castps_si256(near));
+      acc = _mm256_or_si256(acc, _mm256_and_si256(_mm256_castps_si256(in), bit));
+    }
+    if (b.np <= 32) lo = acc, acc = _mm256_setzero_si256();
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.lo + c), lo);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.hi + c), acc);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.unsure + c), un);
+  }
+}
+inline bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
+inline void contact_batch(const ContactBatch& b) {
+#if defined(NUC_CONTACT_AVX2)
+  if (cpu_has_avx2()) { contact_avx2(b); return; }
+#endif
+#if defined(NUC_CONTACT_SIMD)
+  contact_sse2(b);
+#else
+  contact_scalar(b);
+#endif
+}
+}  // namespace detail
 
 long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
   constexpr Index kBits = 52;  // bits per mask word (exact as a double)
@@ -10049,34 +10217,45 @@ long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
       }
     }
     chunk_.clear();
+    box_lo_ = lo3 - ext;
+    box_hi_ = hi3 + ext;
     if (chunks == 1) {
-      // one query: every sample appears once, no de-duplication needed
+      // one query: every sample appears once, no de-duplication needed. (No finer cull
+      // of the box's corners: their masks are zero on both sides, which the SIMD test
+      // finds faster than a distance to the polyline would.)
       grid_.for_each_range(lo3 - ext, hi3 + ext, [&](Index k0, Index k1) {
-        for (Index k = k0; k < k1; ++k) {
-          chunk_.push_back(Index(cand_.size()));
-          cand_.push_back(k);
-          cx_.push_back(X[k]); cy_.push_back(Y[k]); cz_.push_back(Z[k]);
-        }
+        for (Index k = k0; k < k1; ++k) cand_.push_back(k);
+        cx_.insert(cx_.end(), X + k0, X + k1);
+        cy_.insert(cy_.end(), Y + k0, Y + k1);
+        cz_.insert(cz_.end(), Z + k0, Z + k1);
       });
-      // cull the box's corners: samples farther than R + shift from the old polyline
-      if (poly_.size() >= 2 && poly_.size() <= 5) {
-        const double lim = (R_ + shift_) * (R_ + shift_);
+      // cull the box's corners: every old and new pose lies within `sag` of the chord
+      // from the first to the last old pose, so a sample farther than R + sag from that
+      // chord cannot change (about half of the box on a diagonal stretch of path)
+      {
+        const double ax = old_[0], ay = old_[1], az = old_[2];
+        const double ux = old_[6 * (no - 1)] - ax, uy = old_[6 * (no - 1) + 1] - ay, uz = old_[6 * (no - 1) + 2] - az;
+        const double uu = ux * ux + uy * uy + uz * uz, inv = uu > 0 ? 1 / uu : 0;
+        auto dist2 = [&](double x, double y, double z) {
+          const double px = x - ax, py = y - ay, pz = z - az;
+          const double t = std::min(1.0, std::max(0.0, (px * ux + py * uy + pz * uz) * inv));
+          const double ex = px - t * ux, ey = py - t * uy, ez = pz - t * uz;
+          return ex * ex + ey * ey + ez * ez;
+        };
+        double sag2 = 0;
+        for (Index m = 0; m < no; ++m) sag2 = std::max(sag2, dist2(old_[6 * m], old_[6 * m + 1], old_[6 * m + 2]));
+        for (Index m = 0; m < nn; ++m) sag2 = std::max(sag2, dist2(new_[6 * m], new_[6 * m + 1], new_[6 * m + 2]));
+        const double lim = (R_ + std::sqrt(sag2)) * (R_ + std::sqrt(sag2)) * (1 + 1e-12);
         size_t o = 0;
         for (size_t c = 0; c < cand_.size(); ++c) {
-          const Vec3 q(cx_[c], cy_[c], cz_[c]);
-          double best = std::numeric_limits<double>::infinity();
-          for (size_t e = 0; e + 1 < poly_.size(); ++e) {
-            const Vec3 ab = poly_[e + 1] - poly_[e], aq = q - poly_[e];
-            const double l2 = ab.squaredNorm();
-            const double t = l2 > 0 ? std::min(1.0, std::max(0.0, aq.dot(ab) / l2)) : 0.0;
-            best = std::min(best, (aq - t * ab).squaredNorm());
-          }
-          if (best > lim) continue;
-          cand_[o] = cand_[c]; cx_[o] = cx_[c]; cy_[o] = cy_[c]; cz_[o] = cz_[c]; chunk_[o] = Index(o);
+          if (dist2(cx_[c], cy_[c], cz_[c]) > lim) continue;
+          cand_[o] = cand_[c]; cx_[o] = cx_[c]; cy_[o] = cy_[c]; cz_[o] = cz_[c];
           ++o;
         }
-        cand_.resize(o); cx_.resize(o); cy_.resize(o); cz_.resize(o); chunk_.resize(o);
+        cand_.resize(o); cx_.resize(o); cy_.resize(o); cz_.resize(o);
       }
+      chunk_.resize(cand_.size());
+      for (size_t c = 0; c < chunk_.size(); ++c) chunk_[c] = Index(c);
       masks_.assign(cand_.size() * size_t(wt), 0.0);
     } else {
       grid_.for_each_range(lo3 - ext, hi3 + ext, [&](Index k0, Index k1) {
@@ -10094,34 +10273,70 @@ long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
     }
     const size_t nc = chunk_.size();
     tests_ += nc;
-    gx_.resize(nc); gy_.resize(nc); gz_.resize(nc); gm_.resize(nc);
-    for (size_t c = 0; c < nc; ++c) {
-      const Index sl = chunk_[c];
-      gx_[c] = cx_[sl]; gy_[c] = cy_[sl]; gz_[c] = cz_[sl];
+    gm_.resize(nc);
+    if (chunks > 1) {  // this chunk's candidates, gathered (one chunk: all of them, in order)
+      gx_.resize(nc); gy_.resize(nc); gz_.resize(nc);
+      for (size_t c = 0; c < nc; ++c) {
+        const Index sl = chunk_[c];
+        gx_[c] = cx_[sl]; gy_[c] = cy_[sl]; gz_[c] = cz_[sl];
+      }
     }
-    const double* __restrict QX = gx_.data();
-    const double* __restrict QY = gy_.data();
-    const double* __restrict QZ = gz_.data();
+    const double* __restrict QX = chunks > 1 ? gx_.data() : cx_.data();
+    const double* __restrict QY = chunks > 1 ? gy_.data() : cy_.data();
+    const double* __restrict QZ = chunks > 1 ? gz_.data() : cz_.data();
     for (int side = 0; side < 2; ++side) {
       const std::vector<double>& B = side == 0 ? old_ : new_;
       const Index count = side == 0 ? no : nn;
       const Index m0 = q * kBits, m1 = std::min(count, (q + 1) * kBits);
       if (m0 >= m1) continue;
       double* __restrict M = gm_.data();
-      std::fill(gm_.begin(), gm_.end(), 0.0);
-      double bit = 1;
-      for (Index m = m0; m < m1; ++m, bit *= 2) {
-        const double px = B[6 * m], py = B[6 * m + 1], pz = B[6 * m + 2];
-        const double nx = B[6 * m + 3], ny = B[6 * m + 4], nz = B[6 * m + 5];
-        // The mask is accumulated as a double (sums of distinct powers of two below
-        // 2^53 are exact): compilers vectorise double selects on any SIMD level.
-        for (size_t c = 0; c < nc; ++c) {
-          const double wx = QX[c] - px, wy = QY[c] - py, wz = QZ[c] - pz;
-          const double hh = wx * nx + wy * ny + wz * nz;
+      // exact contact test of candidate c against poses m0..m1 (the mask as a double: sums
+      // of distinct powers of two below 2^53 are exact)
+      auto exact = [&](size_t c) {
+        double bit = 1, acc = 0;
+        for (Index m = m0; m < m1; ++m, bit *= 2) {
+          const double* P = &B[6 * size_t(m)];
+          const double wx = QX[c] - P[0], wy = QY[c] - P[1], wz = QZ[c] - P[2];
+          const double hh = wx * P[3] + wy * P[4] + wz * P[5];
           const double lat = wx * wx + wy * wy + wz * wz - hh * hh;
-          const double a = std::abs(hh) <= d ? bit : 0.0;
-          M[c] += lat <= r2 ? a : 0.0;
+          acc += (std::abs(hh) <= d && lat <= r2) ? bit : 0.0;
         }
+        return acc;
+      };
+      {
+        // Single precision, coordinates relative to the chunk's first pose (so rounding
+        // is relative to the chunk's size, not to where the part sits); every unsure
+        // candidate gets exact() (see detail::ContactBatch).
+        const double* O = &B[6 * size_t(m0)];
+        const Index np = m1 - m0;
+        fpose_.resize(size_t(np) * 6);
+        for (Index m = 0; m < np; ++m) {
+          const double* P = &B[6 * size_t(m0 + m)];
+          float* F = &fpose_[6 * size_t(m)];
+          F[0] = float(P[0] - O[0]); F[1] = float(P[1] - O[1]); F[2] = float(P[2] - O[2]);
+          F[3] = float(P[3]); F[4] = float(P[4]); F[5] = float(P[5]);
+        }
+        const size_t n8 = (nc + 7) / 8 * 8;
+        fq_.resize(3 * n8);
+        for (size_t c = 0; c < nc; ++c) {
+          fq_[c] = float(QX[c] - O[0]);
+          fq_[n8 + c] = float(QY[c] - O[1]);
+          fq_[2 * n8 + c] = float(QZ[c] - O[2]);
+        }
+        for (size_t c = nc; c < n8; ++c) fq_[c] = fq_[n8 + c] = fq_[2 * n8 + c] = 1e18f;  // far: never in, never near
+        // rounding bounds: coordinates within `ext` of the origin carry at most ext 2^-24
+        // each; the margins are 16x the resulting error of h and of lat
+        const double ext = (box_hi_ - box_lo_).norm() + 1e-300, e = 2.4e-7 * (ext + R_);
+        fmask_.resize(3 * n8);
+        detail::ContactBatch cb;
+        cb.q = fq_.data(); cb.n = n8; cb.pose = fpose_.data(); cb.np = np;
+        cb.d = float(d); cb.r2 = float(r2);
+        cb.tol_h = float(16 * e);
+        cb.tol_l = float(16 * (4 * R_ * e + R_ * R_ * 2.4e-7));
+        cb.lo = fmask_.data(); cb.hi = fmask_.data() + n8; cb.unsure = fmask_.data() + 2 * n8;
+        detail::contact_batch(cb);
+        for (size_t c = 0; c < nc; ++c)
+          M[c] = cb.unsure[c] ? exact(c) : double(cb.lo[c]) + 4294967296.0 * double(cb.hi[c]);
       }
       const size_t woff = size_t(side == 0 ? q : wo + q);
       for (size_t c = 0; c < nc; ++c) masks_[size_t(chunk_[c]) * size_t(wt) + woff] = M[c];
@@ -10318,6 +10533,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   if (!(prm.smooth_fraction >= 0 && prm.smooth_fraction <= 1))
     return error(Code::invalid_argument, "optimise: smooth_fraction must lie in [0, 1]");
   if (prm.hot_spot_every < 0) return error(Code::invalid_argument, "optimise: hot_spot_every must be >= 0");
+  if (prm.round_corners < 0 || prm.round_corners > 4)
+    return error(Code::invalid_argument, "optimise: round_corners must lie in [0, 4] (each round doubles the waypoints)");
   if (prm.over_penalty < 0 || prm.over_penalty > 1000)
     return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
   if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
@@ -10581,6 +10798,23 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   rep.cost_after = fc.cost();
   rep.trace.push_back({it, rep.seconds, fc.cost()});
   out = fc.path(path);
+  if (prm.round_corners > 0 && result) {
+    // kept only if the objective does not get worse, judged on fresh samples (the path
+    // is fitted to the current ones, which would favour the polyline it was fitted as)
+    Path rounded = round_corners(surface, out, prm.round_corners);
+    std::vector<Vec3> check;
+    draw(2 * n_samples, detail::mix_seed(prm.seed, 999), check);
+    IncrementalCoverage before, rc;
+    before.init(out, tool, check, h);
+    rc.init(rounded, tool, check, h);
+    if (prm.over_penalty > 0) before.set_over_penalty(prm.over_penalty), rc.set_over_penalty(prm.over_penalty);
+    if (rc.dev() <= before.dev()) {
+      out = std::move(rounded);
+      rep.rounded = true;
+      rep.cost_after = rc.cost();
+      rep.waypoints_after = out.size();
+    }
+  }
   if (report) *report = std::move(rep);
   return result;
 }
@@ -10768,6 +11002,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
         top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
         top.progress = nullptr;
+        top.round_corners = 0;  // the winner's path continues: round once, at the very end
         OptimiseReport orep;
         if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
         t.optimised_cost = orep.cost_after;

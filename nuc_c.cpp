@@ -564,6 +564,7 @@ void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
   op.fold_angle_deg = p.fold_angle_deg;
   op.progress_every = size_t(p.progress_every);
   op.even_samples = p.even_samples != 0;
+  op.round_corners = p.round_corners;
 }
 
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
@@ -1098,6 +1099,7 @@ void nuc_optimise_params_default(nuc_optimise_params* p) {
   p->fold_angle_deg = d.fold_angle_deg;
   p->progress_every = d.progress_every;
   p->even_samples = d.even_samples;
+  p->round_corners = d.round_corners;
 }
 
 nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise_params* params, nuc_path* out,
@@ -1131,6 +1133,7 @@ nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise
     r.cost_before = rep.cost_before; r.cost_after = rep.cost_after;
     r.waypoints_before = rep.waypoints_before; r.waypoints_after = rep.waypoints_after;
     r.stopped_by_time = rep.stopped_by_time ? 1 : 0;
+    r.rounded = rep.rounded ? 1 : 0;
     std::string scratch;
     write_result(report, r, scratch, "nuc_optimise_report");
     out->path = std::move(result);  // on cancel: the path as optimised so far

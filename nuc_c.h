@@ -471,12 +471,14 @@ typedef struct nuc_optimise_params {
   nuc_progress_fn progress;         /* stage "optimise"; non-zero return cancels */
   void* progress_user;
   double smooth_fraction;           /* proposals moving a waypoint towards its neighbours' midpoint: 0.15 */
+  int32_t round_corners;            /* rounds of corner cutting after the last proposal (0..4): 2 */
 } nuc_optimise_params;
 typedef struct nuc_optimise_report {
   uint32_t struct_size; /* set by the caller (sizeof) */
   uint64_t proposals, accepted, rejected_fold, samples_tested;
   double seconds, cost_before, cost_after;
   int32_t waypoints_before, waypoints_after, stopped_by_time;
+  int32_t rounded;      /* 1 if the corner rounding was kept (round_corners) */
 } nuc_optimise_report;
 NUC_API void nuc_optimise_params_default(nuc_optimise_params* params);
 /** Optimises `path` on `surface` into `out` (which may be `path`). On

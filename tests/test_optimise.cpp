@@ -194,6 +194,7 @@ TEST_CASE("optimise_path: smoothing moves straighten the path without losing cov
   for (int k = 0; k < 2; ++k) {
     OptimiseParams op = small_budget(60000);
     op.smooth_fraction = k == 0 ? 0.0 : 0.3;
+    op.round_corners = 0;  // the moves alone
     Path out;
     REQUIRE(optimise_path(*s, p, tool, op, out).ok());
     EvalResult e;
@@ -216,6 +217,7 @@ TEST_CASE("optimise_path: no new fold-backs, no new crossings") {
   OptimiseParams op = small_budget(30000);
   op.step = 0.3;  // large moves: more chances to fold
   op.fold_angle_deg = 100;
+  op.round_corners = 0;  // waypoint for waypoint against the refined input
   Path out;
   OptimiseReport rep;
   REQUIRE(optimise_path(*s, p, tool, op, out, &rep).ok());
@@ -227,6 +229,93 @@ TEST_CASE("optimise_path: no new fold-backs, no new crossings") {
   CHECK(plane_crossings(refined) == 0);
   CHECK(plane_crossings(out) == 0);
   CHECK(rep.rejected_fold > 0);  // the rule was exercised
+  CHECK_FALSE(rep.rounded);
+  // with the default corner rounding: still no crossing, no sharper corner than before
+  op.round_corners = 2;
+  Path rounded;
+  REQUIRE(optimise_path(*s, p, tool, op, rounded, &rep).ok());
+  if (rep.rounded) {
+    CHECK(rounded.size() > out.size());
+    CHECK(rep.waypoints_after == rounded.size());
+    CHECK(plane_crossings(rounded) == 0);
+    const std::vector<double> t2 = turns(rounded);
+    CHECK(*std::max_element(t2.begin(), t2.end()) <= *std::max_element(t1.begin(), t1.end()) + 1e-9);
+  }
+}
+
+TEST_CASE("round_corners: points on the surface, ends kept, corners spread") {
+  auto s = make_builtin_surface("saddle-middle");
+  // a zig-zag segment and a two-waypoint segment
+  Path p;
+  for (int i = 0; i < 7; ++i) {
+    Waypoint w;
+    const SurfacePoint sp = s->closest_point(Vec3(-0.12 + 0.04 * i, (i % 2) ? 0.02 : -0.02, 0.0));
+    w.position = sp.position;
+    w.normal = sp.normal;
+    w.facet = 3;
+    p.waypoints.push_back(w);
+  }
+  p.end_segment();
+  for (int i = 0; i < 2; ++i) {
+    Waypoint w;
+    w.position = s->closest_point(Vec3(0.04 * i, 0.12, 0.0)).position;
+    p.waypoints.push_back(w);
+  }
+  p.end_segment();
+  const Path q = round_corners(*s, p, 2);
+  REQUIRE(q.num_segments() == 2);
+  // per round a segment of n >= 3 waypoints gets 2n - 2: 7 -> 12 -> 22
+  CHECK(q.segment_offsets[1] == 22);
+  CHECK(q.segment_offsets[2] - q.segment_offsets[1] == 2);
+  CHECK(q.waypoints[0].position == p.waypoints[0].position);
+  CHECK(q.waypoints[21].position == p.waypoints[6].position);
+  CHECK(q.waypoints[0].facet == 3);
+  CHECK(q.waypoints[1].facet == kNone);
+  for (const Waypoint& w : q.waypoints) {
+    const SurfacePoint sp = s->closest_point(w.position);
+    CHECK((sp.position - w.position).norm() < 1e-9);
+  }
+  const std::vector<double> t0 = turns(p), t1 = turns(q);
+  const double m0 = *std::max_element(t0.begin(), t0.end()), m1 = *std::max_element(t1.begin(), t1.end());
+  CAPTURE(m0);
+  CAPTURE(m1);
+  CHECK(m1 < 0.45 * m0);  // about m0 / 4 for gentle corners; sharp ones split less evenly
+  CHECK(same_path(round_corners(*s, p, 0), p));
+  // bad parameter
+  Path out;
+  OptimiseParams op;
+  op.round_corners = 5;
+  CHECK(optimise_path(*s, p, Tool(), op, out).code == Code::invalid_argument);
+}
+
+TEST_CASE("round_corners: the inner sliver of a corner, counted twice by one pass, shrinks") {
+  // One pass with a 60 degree corner on a plane: points farther than r from the corner
+  // but within r of both edges are entered twice (n = 2) by this single pass.
+  const auto s = flat_square(0.3, 4);
+  const Tool tool;
+  Path p;
+  const Vec3 c(0.15, 0.12, 0);
+  const double a = 60 * 3.14159265358979323846 / 180;
+  for (const Vec3& v : {Vec3(c - Vec3(0.08, 0, 0)), c, Vec3(c + 0.08 * Vec3(std::cos(a), std::sin(a), 0))}) {
+    Waypoint w;
+    w.position = v;
+    p.waypoints.push_back(w);
+  }
+  p.end_segment();
+  EvalParams ep;
+  ep.tool = tool;
+  ep.samples = 200000;
+  ep.seed = 5;
+  size_t twice[2];
+  for (int k = 0; k < 2; ++k) {
+    EvalResult e;
+    REQUIRE(evaluate_coverage(*s, k == 0 ? p : round_corners(*s, p, 2), ep, e).ok());
+    twice[k] = size_t(std::count(e.counts.begin(), e.counts.end(), 2));
+  }
+  CAPTURE(twice[0]);
+  CAPTURE(twice[1]);
+  CHECK(twice[0] > 30);
+  CHECK(twice[1] * 8 < twice[0]);
 }
 
 TEST_CASE("optimise_path: cancellation, budgets and bad arguments") {

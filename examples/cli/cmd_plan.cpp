@@ -75,14 +75,15 @@ int cmd_plan(const Args& args) {
   const char* usage =
       "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate]\n"
       "                [--strategy S] [--iterations N | --time S] [--seed S] [--samples N]\n"
-      "                -o OUTDIR\n"
+      "                [--round K] -o OUTDIR\n"
       "  Plans a non-revisiting uniform coverage path on SURFACE (a mesh file or a built-in\n"
       "  name, see nuc surface --list; default saddle-middle) for a tool of radius R and\n"
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
       "  searched over L and, on built-in surfaces, over remeshing or the surface's own\n"
       "  tessellation; with --edge, --mesh picks, default remesh), coverage skeleton\n"
       "  (--strategy paper (default), aligned or bfs),\n"
-      "  stochastic optimisation, then a fresh evaluation with N samples (default 100000)\n"
+      "  stochastic optimisation (its corners then rounded by K rounds of corner cutting,\n"
+      "  default 2, 0 = none), then a fresh evaluation with N samples (default 100000)\n"
       "  and a seed of its own. Deterministic for a seed with the default (iteration)\n"
       "  budget; --time S stops the optimiser after S seconds instead (not deterministic).\n"
       "  Writes OUTDIR/path.csv, skeleton.csv, remeshed.ply, surface.ply, coverage.ply\n"
@@ -139,6 +140,11 @@ int cmd_plan(const Args& args) {
       if (!value(v) || !parse_u64("plan", a, v, n)) return 2;
       if (n == 0) return fail("plan", "--samples expects a positive count", 2);
       pp.eval_samples = size_t(n);
+    } else if (a == "--round") {
+      uint64_t k;
+      if (!value(v) || !parse_u64("plan", a, v, k)) return 2;
+      if (k > 4) return fail("plan", "--round expects 0 to 4 rounds", 2);
+      pp.optimise.round_corners = int(k);
     } else if (!a.empty() && a[0] == '-' && a.size() > 1) {
       return fail("plan", "unknown option " + a + "\n" + usage, 2);
     } else if (!have_surface) {
@@ -217,7 +223,8 @@ int cmd_plan(const Args& args) {
     j += ", \"optimiser\": {\"proposals\": " + std::to_string(res.optimise.proposals) + ", \"accepted\": " +
          std::to_string(res.optimise.accepted) + ", \"rejected_fold\": " + std::to_string(res.optimise.rejected_fold) +
          ", \"waypoints\": " + std::to_string(res.optimise.waypoints_after) + ", \"model_cost\": " +
-         num(res.optimise.cost_after) + ", \"stopped_by_time\": " + (res.optimise.stopped_by_time ? "true" : "false") + "}";
+         num(res.optimise.cost_after) + ", \"stopped_by_time\": " + (res.optimise.stopped_by_time ? "true" : "false") +
+         ", \"rounded\": " + (res.optimise.rounded ? "true" : "false") + "}";
     j += ", \"resolution\": [";
     for (size_t i = 0; i < res.resolution.size(); ++i) {
       const nuc::ResolutionTrial& r = res.resolution[i];

@@ -964,13 +964,13 @@ if _has("nuc_optimise"):
                     ("section_max", _i32), ("over_penalty", _i32), ("along_fraction", _dbl),
                     ("targeted_fraction", _dbl), ("smooth_ties", _i32), ("fold_angle_deg", _dbl),
                     ("progress_every", ctypes.c_uint64), ("even_samples", _i32), ("progress", _PROGRESS),
-                    ("progress_user", _vp), ("smooth_fraction", _dbl)]
+                    ("progress_user", _vp), ("smooth_fraction", _dbl), ("round_corners", _i32)]
 
     class _OptimiseReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),
                     ("rejected_fold", ctypes.c_uint64), ("samples_tested", ctypes.c_uint64), ("seconds", _dbl),
                     ("cost_before", _dbl), ("cost_after", _dbl), ("waypoints_before", _i32),
-                    ("waypoints_after", _i32), ("stopped_by_time", _i32)]
+                    ("waypoints_after", _i32), ("stopped_by_time", _i32), ("rounded", _i32)]
 
     _fn("nuc_optimise_params_default", None, _P(_OptimiseParams))
     _fn("nuc_optimise", _c_int, _SURF, _PATH, _P(_OptimiseParams), _PATH, _P(_OptimiseReport))
