@@ -518,9 +518,10 @@ struct RemeshReport {
 /// Explicit isotropic remeshing (Botsch & Kobbelt 2004): per iteration, split edges longer
 /// than 4/3·L, collapse edges shorter than 4/5·L, flip edges towards valence 6 (4 on
 /// boundaries), relax vertices tangentially (area-weighted centroid of their faces) and
-/// project them back onto the input; after the last iteration, a clean-up flips and moves
-/// the vertices of the few triangles left with angles below 35 degrees where that raises
-/// them (flat pairs and free vertices only). Features (see RemeshParams) and boundaries are kept
+/// project them back onto the input; after the last iteration, a clean-up works on the few
+/// triangles left with angles below 35 degrees: it collapses their short edges, flips them
+/// and moves their vertices (polyline vertices along their lines) where that raises the
+/// smallest angle and changes the shape by at most 0.05 L. Features (see RemeshParams) and boundaries are kept
 /// as polylines: their vertices move only along the input polylines (by arc length) and
 /// their corners never move. Components, boundary loops and genus are preserved.
 /// The input may hold polygons (fan-triangulated first); the output holds triangles.
@@ -3950,6 +3951,7 @@ class Remesher {
   std::vector<Line> lines;
   std::vector<Vec3> line_pts;
   std::vector<double> line_cum;
+  std::vector<std::array<Index, 2>> line_tris;  // per line point: input triangles on both sides of the segment it starts
 
   // scratch (reused: no per-operation allocation)
   std::vector<uint32_t> stamp;
@@ -4068,6 +4070,13 @@ class Remesher {
         opp[h] = twin; opp[twin] = h;
       }
     }
+    // a duplicate face with the opposite orientation is twinned on all three edges with
+    // the same face (any third face on an edge was refused above): a closed two-face pillow
+    for (Index f = 0; f < num_faces(); ++f) {
+      const Index g = opp[3 * f] == kNone ? kNone : opp[3 * f] / 3;
+      if (g != kNone && opp[3 * f + 1] != kNone && opp[3 * f + 1] / 3 == g && opp[3 * f + 2] != kNone && opp[3 * f + 2] / 3 == g)
+        return error(Code::invalid_mesh, "remesh: triangles " + std::to_string(f) + " and " + std::to_string(g) + " are duplicates");
+    }
     hline.assign(corner.size(), kNone);
     vout.assign(size_t(nv), kNone);
     val.assign(size_t(nv), 0);
@@ -4159,6 +4168,7 @@ class Remesher {
         const Index h = seg_h[s];
         hline[h] = id;
         if (opp[h] != kNone) hline[opp[h]] = id;
+        line_tris.push_back({h / 3, opp[h] == kNone ? kNone : opp[h] / 3});
         const Index w = other(s, v);
         cum += (P[w] - P[v]).norm();
         line_pts.push_back(P[w]); line_cum.push_back(cum);
@@ -4172,6 +4182,7 @@ class Remesher {
         s = next;
       }
       ln.v_end = v;
+      line_tris.push_back({kNone, kNone});  // the last point starts no segment
       ln.count = Index(line_pts.size()) - ln.first;
       ln.length = cum;
       lines.push_back(ln);
@@ -4358,6 +4369,25 @@ class Remesher {
     return Index(fpatch.size()) - 1;
   }
 
+  // An input triangle of patch p touching the position of feature vertex v (a corner's
+  // input vertex, or either side of the polyline segment under a line vertex), or kNone.
+  Index input_triangle_at(Index v, Index p) const {
+    if (vflag[v] & kCorner) {
+      const Index iv = vhint[v];
+      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1]; ++i)
+        if (tri_patch[in_vtris[i] / 3] == p) return in_vtris[i] / 3;
+      return kNone;
+    }
+    const Line& ln = lines[vhint[v]];
+    const double* cum = line_cum.data() + ln.first;
+    const double t = wrap(vhint[v], vt[v]);
+    Index k = Index(std::upper_bound(cum, cum + ln.count, t) - cum) - 1;
+    k = std::min(std::max(k, Index(0)), ln.count - 2);
+    for (const Index tri : line_tris[size_t(ln.first + k)])
+      if (tri != kNone && tri_patch[tri] == p) return tri;
+    return kNone;
+  }
+
   // Splits the edge of half-edge h (a->b) at its midpoint (on the polyline for features).
   void split(Index h) {
     const Index o = opp[h];
@@ -4385,10 +4415,15 @@ class Remesher {
       else if (!(vflag[c] & kFeature)) hint = vhint[c];  // a smooth vertex's faces are all in its patch
       else if (d_opp != kNone && !(vflag[d_opp] & kFeature)) hint = vhint[d_opp];
       else {
-        // everything around is on polylines: find the triangle under the midpoint by the patch tree
+        // everything around is on polylines: an input triangle of this patch at a or b
+        // (the walk below finds the foot from there), else the patch's search tree
         const Index p = fpatch[h / 3];
-        const TriangleTree::Hit hit = patch_tree(p).closest(pos);
-        hint = hit.tri != kNone ? patch_tris[patch_first[p] + hit.tri] : patch_tris[patch_first[p]];
+        hint = input_triangle_at(a, p);
+        if (hint == kNone) hint = input_triangle_at(b, p);
+        if (hint == kNone) {
+          const TriangleTree::Hit hit = patch_tree(p).closest(pos);
+          hint = hit.tri != kNone ? patch_tris[patch_first[p] + hit.tri] : patch_tris[patch_first[p]];
+        }
       }
       // onto the surface at once: on a tight curve the chord midpoint lies deep inside,
       // where later tests would see the wrong shape. Not if the foot is far from the chord
@@ -4866,11 +4901,13 @@ class Remesher {
 
   // ---- final clean-up of the worst triangles ------------------------------------------
   // The last round leaves a few triangles with small angles where the iterations ended in
-  // a poor local configuration (near creases, valence defects). Their edges are flipped
-  // when that raises the pair's smallest angle and the pair is nearly flat (the flip then
-  // does not change the shape), and their free vertices are moved within their fan (towards
-  // the tangential centroid of the neighbours, projected) when that raises the smallest
-  // angle of the fan. Constrained vertices and polyline edges are never touched.
+  // a poor local configuration (near creases, valence defects, short polyline edges). Per
+  // round: the short edge of a needle is collapsed (main-pass checks, and the removed
+  // vertex within 0.05 L of the new faces); edges are flipped when that raises the pair's
+  // smallest angle and the pair is nearly flat or the flip moves the surface by at most
+  // 0.05 L; free vertices move within their fan (towards the tangential centroid, else a
+  // small compass search, projected) and polyline vertices slide along their lines when
+  // that raises the smallest angle of the fan. Corners and polyline edges stay.
   void cleanup_pass(int rounds) {
     const double s_thr = std::pow(std::sin(kCleanAngle), 2);
     const double cos_flat2 = std::pow(std::cos(kCleanFlatAngle), 2);
@@ -4884,10 +4921,24 @@ class Remesher {
         fq_[f] = min_sin2(P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]);
         if (fq_[f] < s_thr) bad_.push_back(f);
       }
-      if (bad_.empty()) return;
+      if (bad_.empty()) break;
+      // collapses: the short edge of a needle (its only short edge sits on a crease or
+      // next to a valence defect, where neither flips nor moves lift the angle)
+      for (Index f : bad_) {
+        if (face_dead(f) || !(fq_[f] < s_thr)) continue;
+        Index hs = kNone;
+        double l2s = low2;
+        for (int k = 0; k < 3; ++k) {
+          const Index h = 3 * f + k;
+          const double l2 = (P[corner[h]] - P[to(h)]).squaredNorm();
+          if (l2 < l2s) { l2s = l2; hs = h; }
+        }
+        if (hs != kNone) cleanup_collapse(hs);
+      }
       // flips: each edge of a bad face, once
       for (Index f : bad_)
         for (int k = 0; k < 3; ++k) {
+          if (face_dead(f)) break;
           const Index h = 3 * f + k, o = opp[h];
           if (o == kNone || hline[h] != kNone) continue;
           const double q_old = std::min(fq_[h / 3], fq_[o / 3]);
@@ -4896,9 +4947,20 @@ class Remesher {
           auto n = [&](Index g) { return (P[corner[nxt(g)]] - P[corner[g]]).cross(P[corner[prv(g)]] - P[corner[g]]); };
           const Vec3 a = n(h), b = n(o);
           const double d = a.dot(b);
-          if (!(d > 0 && d * d > cos_flat2 * a.squaredNorm() * b.squaredNorm())) continue;
-          // valences must not get worse, unless the pair is very bad
           const Index va = corner[h], vb = corner[nxt(h)], vc = corner[prv(h)], vd = corner[prv(o)];
+          if (!(d > 0 && d * d > cos_flat2 * a.squaredNorm() * b.squaredNorm())) {
+            // a bent pair only when the flip hardly changes the shape: each
+            // diagonal's midpoint lies near the other pair
+            if (!(d > 0)) continue;
+            const Vec3 &pa = P[va], &pb = P[vb], &pc = P[vc], &pd = P[vd];
+            const Vec3 m_old = 0.5 * (pa + pb), m_new = 0.5 * (pc + pd);
+            const double e_old = std::min((closest_point_on_triangle(m_old, pa, pd, pc) - m_old).squaredNorm(),
+                                          (closest_point_on_triangle(m_old, pd, pb, pc) - m_old).squaredNorm());
+            const double e_new = std::min((closest_point_on_triangle(m_new, pa, pb, pc) - m_new).squaredNorm(),
+                                          (closest_point_on_triangle(m_new, pb, pa, pd) - m_new).squaredNorm());
+            if (!(std::max(e_old, e_new) <= kCleanCollapseDist * kCleanCollapseDist * L * L)) continue;
+          }
+          // valences must not get worse, unless the pair is very bad
           auto dev = [&](Index v, int change) { return std::abs(int(val[v]) + change - (is_bnd(v) ? 4 : 6)); };
           const int before = dev(va, 0) + dev(vb, 0) + dev(vc, 0) + dev(vd, 0);
           const int after = dev(va, -1) + dev(vb, -1) + dev(vc, 1) + dev(vd, 1);
@@ -4915,11 +4977,77 @@ class Remesher {
       for (Index f : bad_)
         for (int k = 0; k < 3; ++k) {
           const Index v = corner[3 * f + k];
-          if (v == kNone || stamp[v] == stamp_id || (vflag[v] & (kDead | kCorner | kFeature | kBoundary))) continue;
+          if (v == kNone || stamp[v] == stamp_id || (vflag[v] & (kDead | kCorner))) continue;
           stamp[v] = stamp_id;
-          improve_vertex(v);
+          if (vflag[v] & kFeature) improve_line_vertex(v);
+          else improve_vertex(v);
         }
     }
+    compact();
+  }
+  // Squared distance from x to the nearest face of v's fan other than fl and fr, with v at q.
+  double fan_distance2(Index v, const Vec3& x, const Vec3& q, Index fl, Index fr) const {
+    double best = std::numeric_limits<double>::infinity();
+    for_outgoing(v, [&](Index h) {
+      const Index f = h / 3;
+      if (f == fl || f == fr) return;
+      best = std::min(best, (closest_point_on_triangle(x, q, P[corner[nxt(h)]], P[corner[prv(h)]]) - x).squaredNorm());
+    });
+    return best;
+  }
+  static constexpr double kCleanCollapseDist = 0.05;  // fraction of L
+  // Smallest min_sin2 over the faces of v's fan other than fl and fr, with v at q.
+  double fan_quality_except(Index v, const Vec3& q, Index fl, Index fr) const {
+    double worst = 1;
+    for_outgoing(v, [&](Index h) {
+      const Index f = h / 3;
+      if (f != fl && f != fr) worst = std::min(worst, min_sin2(q, P[corner[nxt(h)]], P[corner[prv(h)]]));
+    });
+    return worst;
+  }
+  // Collapses the edge of h in the clean-up if one of its end points can go (into the
+  // other, which stays put, or both to the midpoint when free) under the main pass's
+  // checks and the smallest angle around the edge rises by it. Returns true if it did.
+  bool cleanup_collapse(Index h) {
+    const Index a = corner[h], b = to(h), o = opp[h];
+    const Index fl = h / 3, fr = o == kNone ? kNone : o / 3;
+    const double q_old = std::min(fan_quality(a, P[a]), fan_quality(b, P[b]));
+    struct Option { bool rm_src; Vec3 p; bool move; Index hint; };
+    Option opts[3];
+    int n = 0;
+    opts[n++] = {true, P[b], false, kNone};
+    opts[n++] = {false, P[a], false, kNone};
+    if (!(vflag[a] & (kFeature | kCorner)) && !(vflag[b] & (kFeature | kCorner))) {
+      Index hint = vhint[b];
+      Vec3 mid = 0.5 * (P[a] + P[b]);
+      if (project) mid = project_walk(mid, hint);
+      opts[n++] = {true, mid, true, hint};
+    }
+    int best = -1;
+    double q_best = 1.2 * q_old;
+    for (int i = 0; i < n; ++i) {
+      const Option& op = opts[i];
+      const Index v0 = op.rm_src ? a : b, v1 = op.rm_src ? b : a;
+      double q = fan_quality_except(v0, op.p, fl, fr);
+      q = std::min(q, op.move ? fan_quality_except(v1, op.p, fl, fr) : fan_quality_except(v1, P[v1], fl, fr));
+      if (!(q > q_best)) continue;
+      // the vertices that go (or move) must stay near the new faces: no tip is cut
+      double d2 = fan_distance2(v0, P[v0], op.p, fl, fr);
+      if (op.move) {
+        d2 = std::min(d2, fan_distance2(v1, P[v0], op.p, fl, fr));
+        d2 = std::max(d2, std::min(fan_distance2(v0, P[v1], op.p, fl, fr), fan_distance2(v1, P[v1], op.p, fl, fr)));
+      }
+      if (!(d2 <= kCleanCollapseDist * kCleanCollapseDist * L * L)) continue;
+      if (!collapse_ok(h, op.rm_src, op.p, op.move)) continue;
+      best = i; q_best = q;
+    }
+    if (best < 0) return false;
+    const Option& op = opts[best];
+    const Index v1 = op.rm_src ? b : a;
+    collapse(h, op.rm_src, op.p);
+    if (op.move) vhint[v1] = op.hint;
+    for_outgoing(v1, [&](Index g) { fq_[g / 3] = min_sin2(P[corner[g]], P[corner[nxt(g)]], P[corner[prv(g)]]); });
+    return true;
   }
   // Smallest min_sin2 over the fan of v with v at q.
   double fan_quality(Index v, const Vec3& q) const {
@@ -4964,8 +5092,69 @@ class Remesher {
       const int need = band - (bad_fan && fq >= 0.25 ? 1 : 0);
       if (fq > best * 1.02 && fan_in_band(v, q) >= need && fan_turns_less_than_60(v, q)) { best = fq; best_p = q; best_hint = hint; }
     }
+    // still bad (a needle against a short constrained edge, say): a compass search in the
+    // tangent plane, eight directions at two step sizes around the best point so far
+    if (best < std::pow(std::sin(kCleanAngle), 2)) {
+      const Vec3 nz = nrm / std::sqrt(nn);
+      const Vec3 e1 = (std::abs(nz.x()) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0)).cross(nz).normalized(), e2 = nz.cross(e1);
+      double reach = 0;
+      for_neighbours(v, [&](Index w) { reach += (P[w] - old).norm(); });
+      reach /= double(n);
+      const Vec3 from = best_p;
+      // a needle below 10 degrees may trade one in-band edge for a 10% larger angle
+      const double start = fan_quality(v, old);
+      const bool needle = start < std::pow(std::sin(10 * 3.14159265358979323846 / 180), 2);
+      const double r = 0.7071067811865476;
+      const double dirs[8][2] = {{1, 0}, {r, r}, {0, 1}, {-r, r}, {-1, 0}, {-r, -r}, {0, -1}, {r, -r}};
+      for (double step : {0.2 * reach, 0.1 * reach})
+        for (const auto& d : dirs) {
+          Vec3 q = from + step * (d[0] * e1 + d[1] * e2);
+          Index hint = best_hint;
+          if (project) q = project_walk(q, hint);
+          const double fq = fan_quality(v, q);
+          const int need = band - ((bad_fan && fq >= 0.25) || (needle && fq > 1.21 * start) ? 1 : 0);
+          if (fq > best * 1.02 && fan_in_band(v, q) >= need && fan_turns_less_than_60(v, q)) { best = fq; best_p = q; best_hint = hint; }
+        }
+    }
     P[v] = best_p;
     vhint[v] = best_hint;
+  }
+  // A polyline vertex slides along its line (between its two neighbours on it) when that
+  // raises the smallest angle of its fan, under the same length-band rule as free vertices.
+  void improve_line_vertex(Index v) {
+    const Index line = vhint[v];
+    const double t0 = param_on(v, line, 0.5 * lines[line].length);
+    double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+    int found = 0;
+    auto neighbour = [&](Index n) {
+      const double tn = param_on(n, line, t0);
+      if (tn < t0) lo = std::max(lo, tn); else hi = std::min(hi, tn);
+      ++found;
+    };
+    for_outgoing(v, [&](Index h) {
+      if (hline[h] == line) neighbour(to(h));
+      const Index p = prv(h);  // the edge into v
+      if (opp[p] == kNone && hline[p] == line) neighbour(corner[p]);
+    });
+    if (found != 2 || !std::isfinite(lo) || !std::isfinite(hi) || !(lo < t0 && t0 < hi)) return;
+    const Vec3 old = P[v];
+    double best = fan_quality(v, old);
+    const int band = fan_in_band(v, old);
+    const bool bad_fan = best < 0.25;
+    const double gap = 0.1 * (hi - lo);
+    double best_t = t0;
+    Vec3 best_p = old;
+    for (double f : {0.4, -0.4, 0.2, -0.2, 0.1, -0.1}) {
+      const double t = std::min(std::max(t0 + f * (f > 0 ? hi - t0 : t0 - lo), lo + gap), hi - gap);
+      if (t == t0) continue;
+      const Vec3 q = line_eval(line, t);
+      const double fq = fan_quality(v, q);
+      const int need = band - (bad_fan && fq >= 0.25 ? 1 : 0);
+      if (fq > best * 1.02 && fan_in_band(v, q) >= need && fan_turns_less_than_60(v, q)) { best = fq; best_t = t; best_p = q; }
+    }
+    if (best_t == t0) return;
+    P[v] = best_p;
+    vt[v] = wrap(line, best_t);
   }
   std::vector<Index> bad_;
   static constexpr double kCleanAngle = 35 * 3.14159265358979323846 / 180;
@@ -5015,6 +5204,34 @@ class Remesher {
   }
   std::vector<Index> vmap_, fmap_;
 };
+
+// The checks validate() makes on single faces, for a mesh of triangles only (rows 3f,
+// indices in range and distinct, finite corners, area != 0 as validate() computes it);
+// `area` gets the total area. Edges, fans, orientation and duplicate faces are left to
+// Remesher::build(). False means "not known to be valid": the caller runs validate().
+inline bool plain_triangles_ok(const Mesh& m, double& area) {
+  const Index nf = m.num_faces(), nv = m.num_vertices();
+  if (nf == 0 || nv == 0 || m.face_offsets.size() != size_t(nf) + 1 || m.face_indices.size() != 3 * size_t(nf))
+    return false;
+  for (Index f = 0; f <= nf; ++f)
+    if (m.face_offsets[f] != 3 * f) return false;
+  for (const Vec3& p : m.positions)
+    if (!finite3(p)) return false;
+  area = 0;
+  for (Index f = 0; f < nf; ++f) {
+    const Index* c = &m.face_indices[3 * size_t(f)];
+    if (c[0] < 0 || c[0] >= nv || c[1] < 0 || c[1] >= nv || c[2] < 0 || c[2] >= nv) return false;
+    if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) return false;
+    // a clearly non-zero cross product means a non-zero Newell vector too (both equal
+    // the doubled area up to rounding); near zero, ask validate()'s own formula
+    const Vec3& p0 = m.positions[c[0]];
+    const Vec3 e1 = m.positions[c[1]] - p0, e2 = m.positions[c[2]] - p0;
+    const double a2 = e1.cross(e2).squaredNorm();
+    if (!(a2 > 1e-20 * e1.squaredNorm() * e2.squaredNorm()) && m.face_area_vector(f).squaredNorm() == 0.0) return false;
+    area += 0.5 * std::sqrt(a2);
+  }
+  return true;
+}
 
 inline Vec3 sample_triangle(const Vec3& a, const Vec3& b, const Vec3& c, Rng& rng) {
   double u = rng.uniform(), v = rng.uniform();
@@ -5072,16 +5289,30 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
     return error(Code::invalid_argument, "remesh: corner_angle_deg must be in (0, 180] (got " + std::to_string(prm.corner_angle_deg) + ")");
   if (prm.max_faces == 0 || prm.max_faces > size_t(std::numeric_limits<Index>::max() / 8))
     return error(Code::invalid_argument, "remesh: max_faces must be in [1, " + std::to_string(std::numeric_limits<Index>::max() / 8) + "]");
-  const ValidationReport vr = validate(in);
-  if (!vr.ok()) { Status st = vr.status(); st.message = "remesh: " + st.message; return st; }
-  // face budget from the area, before any work
+  // validate() costs as much as two remeshing iterations on a coarsening run; a plain
+  // triangle mesh gets the same face checks here, and build() finds what is left (edges,
+  // fans, orientation). Anything it refuses, and every polygon mesh, goes to validate(),
+  // whose message names the problem.
+  auto invalid = [&](const Status& found) {
+    const ValidationReport vr = validate(in);
+    if (vr.ok()) return found;
+    Status st = vr.status();
+    st.message = "remesh: " + st.message;
+    return st;
+  };
   double area = 0;  // of the fan triangles (what remeshing covers), cheaper than Newell polygons
-  for (Index f = 0; f < in.num_faces(); ++f) {
-    const Index* fi = in.face_begin(f);
-    const Vec3& p0 = in.positions[fi[0]];
-    for (Index i = 1; i + 1 < in.face_size(f); ++i)
-      area += 0.5 * (in.positions[fi[i]] - p0).cross(in.positions[fi[i + 1]] - p0).norm();
+  if (!detail::plain_triangles_ok(in, area)) {
+    const ValidationReport vr = validate(in);
+    if (!vr.ok()) { Status st = vr.status(); st.message = "remesh: " + st.message; return st; }
+    area = 0;
+    for (Index f = 0; f < in.num_faces(); ++f) {
+      const Index* fi = in.face_begin(f);
+      const Vec3& p0 = in.positions[fi[0]];
+      for (Index i = 1; i + 1 < in.face_size(f); ++i)
+        area += 0.5 * (in.positions[fi[i]] - p0).cross(in.positions[fi[i + 1]] - p0).norm();
+    }
   }
+  // face budget from the area, before any work
   const double estimate = area / (std::sqrt(3.0) / 4.0 * L * L);
   if (!(estimate <= double(prm.max_faces)))
     return error(Code::budget_exceeded, "remesh: target_edge_length " + std::to_string(L) + " would give about " +
@@ -5095,7 +5326,7 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
   r.corner.reserve(3 * expect); r.opp.reserve(3 * expect); r.hline.reserve(3 * expect); r.fpatch.reserve(expect);
   r.P.reserve(expect / 2 + size_t(in.num_vertices()));
   Status st = r.build(in);
-  if (!st) return st;
+  if (!st) return st.code == Code::invalid_mesh ? invalid(st) : st;
   RemeshReport rep;
   rep.input_faces = r.num_faces();
   r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, rep);

@@ -259,6 +259,39 @@ TEST_CASE("remesh: the final clean-up leaves no small angle on smooth surfaces")
     }
 }
 
+TEST_CASE("remesh: the clean-up lifts small angles next to creases, with and without features") {
+  // A cube remeshed over a range of L. Features off (a CAD part treated as smooth): the
+  // creases are not polylines, vertices near them settle on either side and runs ended
+  // with needles along a crease (32.3 degrees on cube(9) at L = 0.2 here; 27 at 0.194).
+  // Features on: needles against short polyline edges near the corners (22 degrees on
+  // cube(8) at L = 0.168), which free-vertex moves alone did not lift. The clean-up now
+  // also collapses short edges of needles, slides polyline vertices along their lines
+  // and searches around stuck free vertices.
+  struct Case { int n; double feature_angle; double min_angle; };
+  for (const Case& c : {Case{6, 0, 33}, Case{8, 0, 33}, Case{9, 0, 33}, Case{6, 60, 27}, Case{8, 60, 27}})
+    for (int i = 0; i <= 20; ++i) {
+      const Mesh in = cube(c.n);
+      RemeshParams p;
+      p.target_edge_length = 0.2 * (0.6 + 0.8 * i / 20);
+      p.feature_angle_deg = c.feature_angle;
+      Mesh out;
+      REQUIRE(nuc::remesh(in, p, out).ok());
+      const MeshQuality q = nuc::mesh_quality(out, p.target_edge_length, &in, 2000);
+      INFO("cube(" << c.n << ") features " << c.feature_angle << " L " << p.target_edge_length << " faces " << q.faces
+                   << " min angle " << q.min_angle_deg << " in band " << q.in_band);
+      CHECK(q.min_angle_deg >= c.min_angle);
+      CHECK(q.in_band >= 0.8);  // 0.82 at L = 0.176 on cube(9): its 2/9 edges halve to 0.79 L
+      // without features the cube corners get cut (by up to about 0.9 L): a loose bound
+      const double h = q.hausdorff() * q.bbox_diagonal;
+      if (c.feature_angle > 0) CHECK(h <= 1e-6);
+      else CHECK(h <= p.target_edge_length);
+      const nuc::Topology t = topology_of(out);
+      CHECK(t.components == 1);
+      CHECK(t.genus == 0);
+      CHECK(t.isolated_vertices == 0);
+    }
+}
+
 TEST_CASE("remesh: torus (quads) keeps genus 1") {
   const Mesh in = nuctest::torus(48, 16);
   Expect e;
@@ -412,6 +445,39 @@ TEST_CASE("remesh: invalid meshes are refused with the validation message") {
   Mesh empty;
   st = nuc::remesh(empty, p, out);
   CHECK(st.code == Code::invalid_mesh);
+}
+
+TEST_CASE("remesh: triangle meshes get every face check of validate()") {
+  // remesh() checks plain triangle meshes itself (faster than validate()) and leaves edges
+  // and fans to its own build: each defect must still be refused with validate()'s message.
+  RemeshParams p;
+  p.target_edge_length = 0.2;
+  Mesh out;
+  auto refused = [&](const Mesh& m, const char* words) {
+    const Status st = nuc::remesh(m, p, out);
+    INFO(st.message);
+    CHECK(st.code == Code::invalid_mesh);
+    CHECK(st.message.find(words) != std::string::npos);
+  };
+  const Mesh good = nuctest::sphere(8, 4);
+  REQUIRE(nuc::remesh(good, p, out).ok());
+  Mesh pillow;  // one triangle twice, opposite orientations: a closed two-face "surface"
+  pillow.add_vertex(Vec3(0, 0, 0)); pillow.add_vertex(Vec3(1, 0, 0)); pillow.add_vertex(Vec3(0, 1, 0));
+  pillow.add_face({0, 1, 2}); pillow.add_face({0, 2, 1});
+  refused(pillow, "duplicates");
+  Mesh nan = good;
+  nan.positions[3].y() = std::nan("");
+  refused(nan, "non-finite");
+  Mesh flat = good;  // two corners of a triangle at one point: exactly zero area
+  const Index* f0 = flat.face_begin(0);
+  flat.positions[f0[2]] = flat.positions[f0[0]];
+  refused(flat, "zero area");
+  Mesh bad_index = good;
+  bad_index.face_indices[4] = bad_index.num_vertices() + 2;
+  refused(bad_index, "out of range");
+  Mesh repeated = good;
+  repeated.face_indices[5] = repeated.face_indices[4];
+  refused(repeated, "repeats vertex");
 }
 
 TEST_CASE("remesh: progress callback can cancel") {
