@@ -1665,6 +1665,127 @@ class IncrementalCoverage {
   size_t tests_ = 0;
 };
 
+// ---- The contact test in single precision (IncrementalCoverage::scan) -----------------
+// For n candidates (a multiple of 8; coordinates relative to an origin, q[0..n) x, then
+// y, then z) and np poses (6 floats each: position relative to the same origin, normal),
+// writes per candidate the bit masks of the poses whose test passes (lo: poses 0..31,
+// hi: 32..63) and `unsure` != 0 where some pair lay within tol_h of |h| = d or within
+// tol_l of lat = r^2: there rounding could differ from the exact double test, which the
+// caller then runs instead. So the result never depends on the SIMD level.
+namespace detail {
+struct ContactBatch {
+  const float* q = nullptr;
+  size_t n = 0;
+  const float* pose = nullptr;
+  Index np = 0;
+  float d = 0, r2 = 0, tol_h = 0, tol_l = 0;
+  uint32_t *lo = nullptr, *hi = nullptr, *unsure = nullptr;
+};
+
+inline void contact_scalar(const ContactBatch& b) {
+  for (size_t c = 0; c < b.n; ++c) {
+    const float qx = b.q[c], qy = b.q[b.n + c], qz = b.q[2 * b.n + c];
+    uint32_t lo = 0, hi = 0, un = 0;
+    for (Index m = 0; m < b.np; ++m) {
+      const float* P = b.pose + 6 * size_t(m);
+      const float wx = qx - P[0], wy = qy - P[1], wz = qz - P[2];
+      const float hh = wx * P[3] + wy * P[4] + wz * P[5];
+      const float lat = wx * wx + wy * wy + wz * wz - hh * hh;
+      const float ah = std::abs(hh);
+      const uint32_t in = (ah <= b.d && lat <= b.r2) ? 1u : 0u;
+      un |= (std::abs(ah - b.d) <= b.tol_h || std::abs(lat - b.r2) <= b.tol_l) ? 1u : 0u;
+      if (m < 32) lo |= in << m; else hi |= in << (m - 32);
+    }
+    b.lo[c] = lo; b.hi[c] = hi; b.unsure[c] = un;
+  }
+}
+
+#if defined(__SSE2__) && !defined(NUC_NO_SIMD)
+#define NUC_CONTACT_SIMD 1
+inline void contact_sse2(const ContactBatch& b) {
+  const __m128 vd = _mm_set1_ps(b.d), vr2 = _mm_set1_ps(b.r2), th = _mm_set1_ps(b.tol_h), tl = _mm_set1_ps(b.tol_l);
+  const __m128 absmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+  for (size_t c = 0; c < b.n; c += 4) {
+    const __m128 qx = _mm_loadu_ps(b.q + c), qy = _mm_loadu_ps(b.q + b.n + c), qz = _mm_loadu_ps(b.q + 2 * b.n + c);
+    __m128i lo = _mm_setzero_si128(), acc = _mm_setzero_si128(), un = _mm_setzero_si128(), bit = _mm_set1_epi32(1);
+    for (Index m = 0; m < b.np; ++m, bit = _mm_slli_epi32(bit, 1)) {
+      if (m == 32) { lo = acc; acc = _mm_setzero_si128(); bit = _mm_set1_epi32(1); }
+      const float* P = b.pose + 6 * size_t(m);
+      const __m128 wx = _mm_sub_ps(qx, _mm_set1_ps(P[0])), wy = _mm_sub_ps(qy, _mm_set1_ps(P[1])),
+                   wz = _mm_sub_ps(qz, _mm_set1_ps(P[2]));
+      const __m128 hh = _mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, _mm_set1_ps(P[3])), _mm_mul_ps(wy, _mm_set1_ps(P[4]))),
+                                   _mm_mul_ps(wz, _mm_set1_ps(P[5])));
+      const __m128 lat = _mm_sub_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, wx), _mm_mul_ps(wy, wy)), _mm_mul_ps(wz, wz)),
+                                    _mm_mul_ps(hh, hh));
+      const __m128 ah = _mm_and_ps(hh, absmask);
+      const __m128 in = _mm_and_ps(_mm_cmple_ps(ah, vd), _mm_cmple_ps(lat, vr2));
+      const __m128 near = _mm_or_ps(_mm_cmple_ps(_mm_and_ps(_mm_sub_ps(ah, vd), absmask), th),
+                                    _mm_cmple_ps(_mm_and_ps(_mm_sub_ps(lat, vr2), absmask), tl));
+      un = _mm_or_si128(un, _mm_castps_si128(near));
+      acc = _mm_or_si128(acc, _mm_and_si128(_mm_castps_si128(in), bit));
+    }
+    if (b.np <= 32) lo = acc, acc = _mm_setzero_si128();
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.lo + c), lo);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.hi + c), acc);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.unsure + c), un);
+  }
+}
+#endif
+
+// AVX2 (8 lanes), chosen at run time where the CPU has it: GCC and Clang on x86 only.
+#if defined(NUC_CONTACT_SIMD) && defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__)) && \
+    !defined(NUC_NO_AVX2_DISPATCH)
+#define NUC_CONTACT_AVX2 1
+__attribute__((target("avx2"))) inline void contact_avx2(const ContactBatch& b) {
+  const __m256 vd = _mm256_set1_ps(b.d), vr2 = _mm256_set1_ps(b.r2), th = _mm256_set1_ps(b.tol_h),
+               tl = _mm256_set1_ps(b.tol_l);
+  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+  for (size_t c = 0; c < b.n; c += 8) {
+    const __m256 qx = _mm256_loadu_ps(b.q + c), qy = _mm256_loadu_ps(b.q + b.n + c), qz = _mm256_loadu_ps(b.q + 2 * b.n + c);
+    __m256i lo = _mm256_setzero_si256(), acc = _mm256_setzero_si256(), un = _mm256_setzero_si256(),
+            bit = _mm256_set1_epi32(1);
+    for (Index m = 0; m < b.np; ++m, bit = _mm256_slli_epi32(bit, 1)) {
+      if (m == 32) { lo = acc; acc = _mm256_setzero_si256(); bit = _mm256_set1_epi32(1); }
+      const float* P = b.pose + 6 * size_t(m);
+      const __m256 wx = _mm256_sub_ps(qx, _mm256_broadcast_ss(P)), wy = _mm256_sub_ps(qy, _mm256_broadcast_ss(P + 1)),
+                   wz = _mm256_sub_ps(qz, _mm256_broadcast_ss(P + 2));
+      const __m256 hh = _mm256_add_ps(
+          _mm256_add_ps(_mm256_mul_ps(wx, _mm256_broadcast_ss(P + 3)), _mm256_mul_ps(wy, _mm256_broadcast_ss(P + 4))),
+          _mm256_mul_ps(wz, _mm256_broadcast_ss(P + 5)));
+      const __m256 lat = _mm256_sub_ps(
+          _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz)),
+          _mm256_mul_ps(hh, hh));
+      const __m256 ah = _mm256_and_ps(hh, absmask);
+      const __m256 in = _mm256_and_ps(_mm256_cmp_ps(ah, vd, _CMP_LE_OQ), _mm256_cmp_ps(lat, vr2, _CMP_LE_OQ));
+      const __m256 near = _mm256_or_ps(_mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(ah, vd), absmask), th, _CMP_LE_OQ),
+                                       _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(lat, vr2), absmask), tl, _CMP_LE_OQ));
+      un = _mm256_or_si256(un, _mm256_castps_si256(near));
+      acc = _mm256_or_si256(acc, _mm256_and_si256(_mm256_castps_si256(in), bit));
+    }
+    if (b.np <= 32) lo = acc, acc = _mm256_setzero_si256();
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.lo + c), lo);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.hi + c), acc);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.unsure + c), un);
+  }
+}
+inline bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
+inline void contact_batch(const ContactBatch& b) {
+#if defined(NUC_CONTACT_AVX2)
+  if (cpu_has_avx2()) { contact_avx2(b); return; }
+#endif
+#if defined(NUC_CONTACT_SIMD)
+  contact_sse2(b);
+#else
+  contact_scalar(b);
+#endif
+}
+}  // namespace detail
+
 /// One point of the Cost-against-time history.
 struct OptimiseTrace {
   size_t proposals = 0;
@@ -10302,127 +10423,6 @@ long long IncrementalCoverage::propose_range(Index j0, Index count, const Vec3* 
   pending_ = true;
   return pdev_;
 }
-
-// ---- The contact test in single precision (IncrementalCoverage::scan) -----------------
-// For n candidates (a multiple of 8; coordinates relative to an origin, q[0..n) x, then
-// y, then z) and np poses (6 floats each: position relative to the same origin, normal),
-// writes per candidate the bit masks of the poses whose test passes (lo: poses 0..31,
-// hi: 32..63) and `unsure` != 0 where some pair lay within tol_h of |h| = d or within
-// tol_l of lat = r^2: there rounding could differ from the exact double test, which the
-// caller then runs instead. So the result never depends on the SIMD level.
-namespace detail {
-struct ContactBatch {
-  const float* q = nullptr;
-  size_t n = 0;
-  const float* pose = nullptr;
-  Index np = 0;
-  float d = 0, r2 = 0, tol_h = 0, tol_l = 0;
-  uint32_t *lo = nullptr, *hi = nullptr, *unsure = nullptr;
-};
-
-inline void contact_scalar(const ContactBatch& b) {
-  for (size_t c = 0; c < b.n; ++c) {
-    const float qx = b.q[c], qy = b.q[b.n + c], qz = b.q[2 * b.n + c];
-    uint32_t lo = 0, hi = 0, un = 0;
-    for (Index m = 0; m < b.np; ++m) {
-      const float* P = b.pose + 6 * size_t(m);
-      const float wx = qx - P[0], wy = qy - P[1], wz = qz - P[2];
-      const float hh = wx * P[3] + wy * P[4] + wz * P[5];
-      const float lat = wx * wx + wy * wy + wz * wz - hh * hh;
-      const float ah = std::abs(hh);
-      const uint32_t in = (ah <= b.d && lat <= b.r2) ? 1u : 0u;
-      un |= (std::abs(ah - b.d) <= b.tol_h || std::abs(lat - b.r2) <= b.tol_l) ? 1u : 0u;
-      if (m < 32) lo |= in << m; else hi |= in << (m - 32);
-    }
-    b.lo[c] = lo; b.hi[c] = hi; b.unsure[c] = un;
-  }
-}
-
-#if defined(__SSE2__) && !defined(NUC_NO_SIMD)
-#define NUC_CONTACT_SIMD 1
-inline void contact_sse2(const ContactBatch& b) {
-  const __m128 vd = _mm_set1_ps(b.d), vr2 = _mm_set1_ps(b.r2), th = _mm_set1_ps(b.tol_h), tl = _mm_set1_ps(b.tol_l);
-  const __m128 absmask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
-  for (size_t c = 0; c < b.n; c += 4) {
-    const __m128 qx = _mm_loadu_ps(b.q + c), qy = _mm_loadu_ps(b.q + b.n + c), qz = _mm_loadu_ps(b.q + 2 * b.n + c);
-    __m128i lo = _mm_setzero_si128(), acc = _mm_setzero_si128(), un = _mm_setzero_si128(), bit = _mm_set1_epi32(1);
-    for (Index m = 0; m < b.np; ++m, bit = _mm_slli_epi32(bit, 1)) {
-      if (m == 32) { lo = acc; acc = _mm_setzero_si128(); bit = _mm_set1_epi32(1); }
-      const float* P = b.pose + 6 * size_t(m);
-      const __m128 wx = _mm_sub_ps(qx, _mm_set1_ps(P[0])), wy = _mm_sub_ps(qy, _mm_set1_ps(P[1])),
-                   wz = _mm_sub_ps(qz, _mm_set1_ps(P[2]));
-      const __m128 hh = _mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, _mm_set1_ps(P[3])), _mm_mul_ps(wy, _mm_set1_ps(P[4]))),
-                                   _mm_mul_ps(wz, _mm_set1_ps(P[5])));
-      const __m128 lat = _mm_sub_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(wx, wx), _mm_mul_ps(wy, wy)), _mm_mul_ps(wz, wz)),
-                                    _mm_mul_ps(hh, hh));
-      const __m128 ah = _mm_and_ps(hh, absmask);
-      const __m128 in = _mm_and_ps(_mm_cmple_ps(ah, vd), _mm_cmple_ps(lat, vr2));
-      const __m128 near = _mm_or_ps(_mm_cmple_ps(_mm_and_ps(_mm_sub_ps(ah, vd), absmask), th),
-                                    _mm_cmple_ps(_mm_and_ps(_mm_sub_ps(lat, vr2), absmask), tl));
-      un = _mm_or_si128(un, _mm_castps_si128(near));
-      acc = _mm_or_si128(acc, _mm_and_si128(_mm_castps_si128(in), bit));
-    }
-    if (b.np <= 32) lo = acc, acc = _mm_setzero_si128();
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.lo + c), lo);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.hi + c), acc);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(b.unsure + c), un);
-  }
-}
-#endif
-
-// AVX2 (8 lanes), chosen at run time where the CPU has it: GCC and Clang on x86 only.
-#if defined(NUC_CONTACT_SIMD) && defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__)) && \
-    !defined(NUC_NO_AVX2_DISPATCH)
-#define NUC_CONTACT_AVX2 1
-__attribute__((target("avx2"))) inline void contact_avx2(const ContactBatch& b) {
-  const __m256 vd = _mm256_set1_ps(b.d), vr2 = _mm256_set1_ps(b.r2), th = _mm256_set1_ps(b.tol_h),
-               tl = _mm256_set1_ps(b.tol_l);
-  const __m256 absmask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
-  for (size_t c = 0; c < b.n; c += 8) {
-    const __m256 qx = _mm256_loadu_ps(b.q + c), qy = _mm256_loadu_ps(b.q + b.n + c), qz = _mm256_loadu_ps(b.q + 2 * b.n + c);
-    __m256i lo = _mm256_setzero_si256(), acc = _mm256_setzero_si256(), un = _mm256_setzero_si256(),
-            bit = _mm256_set1_epi32(1);
-    for (Index m = 0; m < b.np; ++m, bit = _mm256_slli_epi32(bit, 1)) {
-      if (m == 32) { lo = acc; acc = _mm256_setzero_si256(); bit = _mm256_set1_epi32(1); }
-      const float* P = b.pose + 6 * size_t(m);
-      const __m256 wx = _mm256_sub_ps(qx, _mm256_broadcast_ss(P)), wy = _mm256_sub_ps(qy, _mm256_broadcast_ss(P + 1)),
-                   wz = _mm256_sub_ps(qz, _mm256_broadcast_ss(P + 2));
-      const __m256 hh = _mm256_add_ps(
-          _mm256_add_ps(_mm256_mul_ps(wx, _mm256_broadcast_ss(P + 3)), _mm256_mul_ps(wy, _mm256_broadcast_ss(P + 4))),
-          _mm256_mul_ps(wz, _mm256_broadcast_ss(P + 5)));
-      const __m256 lat = _mm256_sub_ps(
-          _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wx, wx), _mm256_mul_ps(wy, wy)), _mm256_mul_ps(wz, wz)),
-          _mm256_mul_ps(hh, hh));
-      const __m256 ah = _mm256_and_ps(hh, absmask);
-      const __m256 in = _mm256_and_ps(_mm256_cmp_ps(ah, vd, _CMP_LE_OQ), _mm256_cmp_ps(lat, vr2, _CMP_LE_OQ));
-      const __m256 near = _mm256_or_ps(_mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(ah, vd), absmask), th, _CMP_LE_OQ),
-                                       _mm256_cmp_ps(_mm256_and_ps(_mm256_sub_ps(lat, vr2), absmask), tl, _CMP_LE_OQ));
-      un = _mm256_or_si256(un, _mm256_castps_si256(near));
-      acc = _mm256_or_si256(acc, _mm256_and_si256(_mm256_castps_si256(in), bit));
-    }
-    if (b.np <= 32) lo = acc, acc = _mm256_setzero_si256();
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.lo + c), lo);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.hi + c), acc);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.unsure + c), un);
-  }
-}
-inline bool cpu_has_avx2() {
-  static const bool has = __builtin_cpu_supports("avx2");
-  return has;
-}
-#endif
-
-inline void contact_batch(const ContactBatch& b) {
-#if defined(NUC_CONTACT_AVX2)
-  if (cpu_has_avx2()) { contact_avx2(b); return; }
-#endif
-#if defined(NUC_CONTACT_SIMD)
-  contact_sse2(b);
-#else
-  contact_scalar(b);
-#endif
-}
-}  // namespace detail
 
 long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
   constexpr Index kBits = 52;  // bits per mask word (exact as a double)

@@ -126,6 +126,81 @@ TEST_CASE("IncrementalCoverage: after many moves the counts equal a full recount
   CHECK(mine == ref);
 }
 
+TEST_CASE("contact kernels: single precision agrees with double wherever it is sure") {
+  // Random poses and candidates, many of them within rounding of |h| = d or lat = r^2:
+  // every kernel (scalar, SSE2, AVX2 where the CPU has it) gives the same masks, and
+  // each pair it is sure of agrees with the double test. Coordinates are relative to an
+  // origin far from 0 (a part placed 1 km away), as scan() passes them.
+  Rng rng(12345);
+  const double r = 0.02, d = 0.01, r2 = r * r, R = std::sqrt(r2 + d * d);
+  const Vec3 origin(1000.0, -250.0, 40.0);
+  const Index np = 45;  // both mask words
+  std::vector<Vec3> P(np), Nn(np);
+  for (Index m = 0; m < np; ++m) {
+    P[m] = origin + Vec3(0.002 * m, 0.001 * std::sin(0.3 * m), 0.0005 * m);
+    Nn[m] = Vec3(0.1 * rng.uniform(-1, 1), 0.1 * rng.uniform(-1, 1), 1).normalized();
+  }
+  const size_t n = 4000;
+  std::vector<Vec3> Q(n);
+  for (size_t c = 0; c < n; ++c) {
+    // on the rim of a pose's disc or at its depth limit, give or take a few float ulps
+    const Index m = Index(rng.below(size_t(np)));
+    const Vec3 t = Nn[m].unitOrthogonal(), b = Nn[m].cross(t);
+    const double a = rng.uniform(0, 6.283185307179586);
+    const double rho = (c % 3 == 0) ? r * (1 + 1e-7 * rng.uniform(-1, 1)) : r * rng.uniform(0, 1.2);
+    const double hgt = (c % 3 == 1) ? d * (1 + 1e-7 * rng.uniform(-1, 1)) * (rng.uniform() < 0.5 ? -1 : 1) : d * rng.uniform(-1.2, 1.2);
+    Q[c] = P[m] + rho * (std::cos(a) * t + std::sin(a) * b) + hgt * Nn[m];
+  }
+  const Vec3 O = P[0];
+  std::vector<float> fq(3 * n), fp(6 * size_t(np));
+  for (size_t c = 0; c < n; ++c)
+    for (int k = 0; k < 3; ++k) fq[size_t(k) * n + c] = float(Q[c][k] - O[k]);
+  for (Index m = 0; m < np; ++m)
+    for (int k = 0; k < 3; ++k) fp[6 * size_t(m) + size_t(k)] = float(P[m][k] - O[k]), fp[6 * size_t(m) + 3 + size_t(k)] = float(Nn[m][k]);
+  double ext = 0;
+  for (const Vec3& q : Q) ext = std::max(ext, (q - O).norm());
+  const double e = 2.4e-7 * (ext + R);
+  auto run = [&](void (*kernel)(const detail::ContactBatch&), std::vector<uint32_t>& out) {
+    out.assign(3 * n, 0);
+    detail::ContactBatch cb;
+    cb.q = fq.data(); cb.n = n; cb.pose = fp.data(); cb.np = np;
+    cb.d = float(d); cb.r2 = float(r2);
+    cb.tol_h = float(16 * e); cb.tol_l = float(16 * (4 * R * e + R * R * 2.4e-7));
+    cb.lo = out.data(); cb.hi = out.data() + n; cb.unsure = out.data() + 2 * n;
+    kernel(cb);
+    for (size_t c = 0; c < n; ++c) out[2 * n + c] = out[2 * n + c] != 0;  // "unsure" is any non-zero
+  };
+  std::vector<uint32_t> ref;
+  run(&detail::contact_scalar, ref);
+  size_t unsure = 0, disagree = 0, inside = 0;
+  for (size_t c = 0; c < n; ++c) {
+    if (ref[2 * n + c]) { ++unsure; continue; }
+    for (Index m = 0; m < np; ++m) {
+      const bool fl = ((m < 32 ? ref[c] >> m : ref[n + c] >> (m - 32)) & 1u) != 0;
+      const bool db = covers(Tool{r, d}, P[m], Nn[m], Q[c]);
+      inside += db;
+      disagree += fl != db;
+    }
+  }
+  CAPTURE(unsure);
+  CHECK(disagree == 0);
+  CHECK(inside > 1000);      // the test saw both answers
+  CHECK(unsure > 100);       // the near-limit cases were flagged, not guessed
+  CHECK(unsure < n * 9 / 10);
+#if defined(NUC_CONTACT_SIMD)
+  std::vector<uint32_t> sse;
+  run(&detail::contact_sse2, sse);
+  CHECK(sse == ref);
+#endif
+#if defined(NUC_CONTACT_AVX2)
+  if (detail::cpu_has_avx2()) {
+    std::vector<uint32_t> avx;
+    run(&detail::contact_avx2, avx);
+    CHECK(avx == ref);
+  }
+#endif
+}
+
 TEST_CASE("IncrementalCoverage: long moved ranges (several mask words) stay exact") {
   const auto s = flat_square(0.2);
   const Tool tool;
