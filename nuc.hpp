@@ -32,6 +32,9 @@
 //   NUC_ASSERT(x)      assertion used for programmer errors (default: assert)
 //   NUC_USER_CONFIG    "file.h" included first, may define the above
 //   NUC_NO_THREADS     forwards NANOFLANN_NO_THREADS (nuc itself starts no threads)
+//   NUC_NO_SIMD        plain C++ for the optimiser's contact test (no SSE2 intrinsics)
+//   NUC_NO_AVX2_DISPATCH  no run-time choice of the AVX2 contact test (GCC/Clang, x86)
+//                      (results are bit-identical with or without either: see scan())
 //
 // THREAD SAFETY. No mutable global state. Distinct objects may be used from distinct
 // threads at once; one object must not be mutated from two threads at once.
