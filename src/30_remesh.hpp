@@ -46,10 +46,7 @@ struct RemeshReport {
 /// project them back onto the input; after the last iteration, a clean-up works on the few
 /// triangles left with angles below 35 degrees: it collapses their short edges, flips them
 /// and moves their vertices (polyline vertices along their lines) where that raises the
-/// smallest angle and changes the shape by at most 0.05 L (flips of bent pairs: 0.08 L); last,
-/// input tips (angle sum below 330 degrees) that the output misses by more than 0.5 L get a
-/// vertex of their own (an edge split) if that leaves no angle below 35 degrees there.
-/// Features (see RemeshParams) and boundaries are kept
+/// smallest angle and changes the shape by at most 0.05 L. Features (see RemeshParams) and boundaries are kept
 /// as polylines: their vertices move only along the input polylines (by arc length) and
 /// their corners never move. Components, boundary loops and genus are preserved.
 /// The input may hold polygons (fan-triangulated first); the output holds triangles.
@@ -1091,7 +1088,6 @@ class Remesher {
     const double s_thr = std::pow(std::sin(kCleanAngle), 2);
     const double cos_flat2 = std::pow(std::cos(kCleanFlatAngle), 2);
     const double s_vbad = std::pow(std::sin(kBadAngle), 2);
-    const double s_vbad2 = std::pow(std::sin(25 * 3.14159265358979323846 / 180), 2);
     for (int round = 0; round < rounds; ++round) {
       const Index nf = num_faces();
       fq_.resize(size_t(nf));
@@ -1138,16 +1134,15 @@ class Remesher {
                                           (closest_point_on_triangle(m_old, pd, pb, pc) - m_old).squaredNorm());
             const double e_new = std::min((closest_point_on_triangle(m_new, pa, pb, pc) - m_new).squaredNorm(),
                                           (closest_point_on_triangle(m_new, pb, pa, pd) - m_new).squaredNorm());
-            if (!(std::max(e_old, e_new) <= kCleanFlipDist * kCleanFlipDist * L * L)) continue;
+            if (!(std::max(e_old, e_new) <= kCleanCollapseDist * kCleanCollapseDist * L * L)) continue;
           }
-          // valences must not get worse, unless the pair is very bad (below 20 degrees),
-          // or below 25 degrees and the flip lifts it to 30 or more (sin^2 30 = 1/4)
+          // valences must not get worse, unless the pair is very bad
           auto dev = [&](Index v, int change) { return std::abs(int(val[v]) + change - (is_bnd(v) ? 4 : 6)); };
           const int before = dev(va, 0) + dev(vb, 0) + dev(vc, 0) + dev(vd, 0);
           const int after = dev(va, -1) + dev(vb, -1) + dev(vc, 1) + dev(vd, 1);
+          if (after > before && !(q_old < s_vbad)) continue;
           double q_new = 0;
           if (!flip_ok(h, q_new) || !(q_new > 1.2 * q_old)) continue;
-          if (after > before && !(q_old < s_vbad) && !(q_old < s_vbad2 && q_new >= 0.25)) continue;
           flip(h);
           fq_[h / 3] = min_sin2(P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]);
           fq_[o / 3] = min_sin2(P[corner[o]], P[corner[nxt(o)]], P[corner[prv(o)]]);
@@ -1166,101 +1161,6 @@ class Remesher {
     }
     compact();
   }
-  // After the clean-up: an input vertex where the surface comes to a point (angle sum below
-  // kTipAngleSum, inside its patch) is cut off by the chords around it, often by most of L
-  // (a tusk or a cone tip: the largest input-to-output distance). If the output passes it
-  // at more than kTipCut L, an edge of the nearest output face is split with the new vertex
-  // on the tip, when all four new triangles keep angles of kCleanAngle (35 degrees) or more
-  // and turn by less than 60 degrees from the faces they replace.
-  void tip_pass() {
-    const Index nvi = Index(in_pts.size());
-    const double s_min = std::pow(std::sin(kCleanAngle), 2);
-    auto cell = [&](double x) { return int64_t(std::floor(x / L)); };
-    auto key = [&](int64_t x, int64_t y, int64_t z) {
-      return (uint64_t(x & 0x1fffff) << 42) | (uint64_t(y & 0x1fffff) << 21) | uint64_t(z & 0x1fffff);
-    };
-    bool built = false;
-    for (Index iv = 0; iv < nvi; ++iv) {
-      if (in_vstart[iv] == in_vstart[iv + 1]) continue;
-      const Vec3& x = in_pts[iv];
-      // quick test first: the angle deficit is the area of the fan's Gauss image, which
-      // lies in the cap within 23.5 degrees of one face normal (cos^2 = 0.84) if every
-      // normal does, and that cap's area is below the deficit kTipAngleSum leaves (30 deg)
-      bool flat = true;
-      Vec3 n0 = Vec3::Zero();
-      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && flat; ++i) {
-        const Index* c = &in_corner[3 * (in_vtris[i] / 3)];
-        const Vec3 n = (in_pts[c[1]] - in_pts[c[0]]).cross(in_pts[c[2]] - in_pts[c[0]]);
-        if (i == in_vstart[iv]) { n0 = n; continue; }
-        const double d = n.dot(n0);
-        flat = d > 0 && d * d > 0.84 * n.squaredNorm() * n0.squaredNorm();
-      }
-      if (flat) continue;
-      double sum = 0;
-      bool inner = true;
-      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && inner; ++i) {
-        const Index h = in_vtris[i], t = h / 3, k = h % 3;
-        if (in_nb[h] == kNone) inner = false;
-        const Vec3 u = in_pts[in_corner[3 * t + (k + 1) % 3]] - x, w = in_pts[in_corner[3 * t + (k + 2) % 3]] - x;
-        sum += std::atan2(u.cross(w).norm(), u.dot(w));
-      }
-      if (!inner || !(sum < kTipAngleSum)) continue;
-      if (!built) {
-        grid_.clear();
-        for (Index v = 0; v < Index(P.size()); ++v)
-          if (!(vflag[v] & kDead)) grid_.push_back({key(cell(P[v].x()), cell(P[v].y()), cell(P[v].z())), v});
-        std::sort(grid_.begin(), grid_.end());
-        built = true;
-      }
-      // the nearest face among the fans of the output vertices within about L of x
-      Index fbest = kNone;
-      double d2best = std::numeric_limits<double>::infinity();
-      const int64_t cx = cell(x.x()), cy = cell(x.y()), cz = cell(x.z());
-      for (int64_t dx = -1; dx <= 1; ++dx)
-        for (int64_t dy = -1; dy <= 1; ++dy)
-          for (int64_t dz = -1; dz <= 1; ++dz) {
-            const uint64_t k = key(cx + dx, cy + dy, cz + dz);
-            auto it = std::lower_bound(grid_.begin(), grid_.end(), std::make_pair(k, Index(0)));
-            for (; it != grid_.end() && it->first == k; ++it)
-              for_outgoing(it->second, [&](Index h) {
-                const Index f = h / 3;
-                const double d2 = (closest_point_on_triangle(x, P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]) - x).squaredNorm();
-                if (d2 < d2best || (d2 == d2best && f < fbest)) { d2best = d2; fbest = f; }
-              });
-          }
-      if (fbest == kNone || !(d2best > kTipCut * kTipCut * L * L)) continue;
-      const Index t0 = in_vtris[in_vstart[iv]] / 3;
-      if (tri_patch[t0] != fpatch[fbest]) continue;
-      Index hbest = kNone;
-      double qbest = s_min;
-      for (int k = 0; k < 3; ++k) {
-        const Index h = 3 * fbest + k, o = opp[h];
-        if (o == kNone || hline[h] != kNone) continue;
-        const Index a = corner[h], b = to(h), c = corner[prv(h)], d = corner[prv(o)];
-        const Vec3 n0 = (P[b] - P[a]).cross(P[c] - P[a]), n1 = (P[a] - P[b]).cross(P[d] - P[b]);
-        const Vec3* tri[4][3] = {{&P[a], &x, &P[c]}, {&x, &P[b], &P[c]}, {&P[b], &x, &P[d]}, {&x, &P[a], &P[d]}};
-        double q = 1;
-        bool ok = true;
-        for (int i = 0; i < 4 && ok; ++i) {
-          const Vec3& n = i < 2 ? n0 : n1;
-          const Vec3 m = (*tri[i][1] - *tri[i][0]).cross(*tri[i][2] - *tri[i][0]);
-          const double dd = m.dot(n);
-          if (!(dd > 0) || dd * dd < 0.25 * m.squaredNorm() * n.squaredNorm()) ok = false;
-          q = std::min(q, min_sin2(*tri[i][0], *tri[i][1], *tri[i][2]));
-        }
-        if (ok && q >= qbest) { qbest = q; hbest = h; }
-      }
-      if (hbest == kNone) continue;
-      split(hbest);
-      const Index m = Index(P.size()) - 1;
-      P[m] = x;
-      vhint[m] = t0;
-    }
-  }
-  std::vector<std::pair<uint64_t, Index>> grid_;
-  static constexpr double kTipAngleSum = 330 * 3.14159265358979323846 / 180;
-  static constexpr double kTipCut = 0.5;  // fraction of L
-
   // Squared distance from x to the nearest face of v's fan other than fl and fr, with v at q.
   double fan_distance2(Index v, const Vec3& x, const Vec3& q, Index fl, Index fr) const {
     double best = std::numeric_limits<double>::infinity();
@@ -1272,8 +1172,6 @@ class Remesher {
     return best;
   }
   static constexpr double kCleanCollapseDist = 0.05;  // fraction of L
-  // a clean-up flip of a bent pair may move the surface by this much (fraction of L)
-  static constexpr double kCleanFlipDist = 0.08;
   // Smallest min_sin2 over the faces of v's fan other than fl and fr, with v at q.
   double fan_quality_except(Index v, const Vec3& q, Index fl, Index fr) const {
     double worst = 1;
@@ -1633,10 +1531,6 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
   if (prm.iterations > 0) {
     r.cleanup_pass(3);
     NUC_REMESH_CHECK(r, "cleanup");
-    if (prm.project) {
-      r.tip_pass();
-      NUC_REMESH_CHECK(r, "tips");
-    }
   }
   out.clear();
   out.positions = r.P;

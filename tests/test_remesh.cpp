@@ -292,56 +292,6 @@ TEST_CASE("remesh: the clean-up lifts small angles next to creases, with and wit
     }
 }
 
-TEST_CASE("remesh: the clean-up flips a pair below 25 degrees to 30 even against valence") {
-  // A faceted torus (24 x 8 quads) with features at 20 degrees: rings of polylines every
-  // 45 degrees round the tube, short runs (4 iterations). Polyline vertices keep odd
-  // valences here, and the clean-up refused flips that lifted pairs from 23-26 degrees to
-  // over 30 because they worsened a valence; runs ended at 23.3 degrees (L = 0.0533).
-  const Mesh in = nuctest::torus(24, 8);
-  for (int i = 0; i <= 9; ++i) {
-    RemeshParams p;
-    p.target_edge_length = 0.1 * (0.4 + i / 30.0);
-    p.feature_angle_deg = 20;
-    p.iterations = 4;
-    Mesh out;
-    REQUIRE(nuc::remesh(in, p, out).ok());
-    const MeshQuality q = nuc::mesh_quality(out, p.target_edge_length, &in, 2000);
-    INFO("L " << p.target_edge_length << " faces " << q.faces << " min angle " << q.min_angle_deg << " valence6 " << q.valence6);
-    CHECK(q.min_angle_deg >= 30);
-    CHECK(q.below_30 == 0);
-    CHECK(q.valence6 >= 0.65);
-    CHECK(q.hausdorff() * q.bbox_diagonal <= 0.2 * p.target_edge_length);  // the quads are not planar: ~0.1 L
-    CHECK(topology_of(out).genus == 1);
-  }
-}
-
-TEST_CASE("remesh: a blunt tip without features keeps a vertex on it") {
-  // A sphere with its pole pulled out by 15% (angle sum at the tip ~ 300 degrees), features
-  // off: the chords around the tip cut it by 0.54 L (L = 0.18) unless the final tip pass
-  // puts a vertex on it.
-  Mesh in = nuctest::sphere(32, 16);
-  Index top = 0;
-  for (Index v = 0; v < in.num_vertices(); ++v)
-    if (in.positions[v].z() > in.positions[top].z()) top = v;
-  const Vec3 tip = in.positions[top] * 1.15;
-  in.positions[top] = tip;
-  const double L = 0.18;
-  RemeshParams p;
-  p.target_edge_length = L;
-  p.feature_angle_deg = 0;
-  Mesh out;
-  REQUIRE(nuc::remesh(in, p, out).ok());
-  const MeshQuality q = nuc::mesh_quality(out, L, &in, 2000);
-  double d = std::numeric_limits<double>::infinity();
-  for (const Vec3& x : out.positions) d = std::min(d, (x - tip).norm());
-  INFO("faces " << q.faces << " tip to nearest output vertex " << d / L << " L, H in>out "
-                << q.hausdorff_ref_to_mesh * q.bbox_diagonal / L << " L, min angle " << q.min_angle_deg);
-  CHECK(d <= 1e-9);
-  CHECK(q.hausdorff_ref_to_mesh * q.bbox_diagonal <= 0.3 * L);
-  CHECK(q.min_angle_deg >= 35);
-  CHECK(topology_of(out).genus == 0);
-}
-
 TEST_CASE("remesh: torus (quads) keeps genus 1") {
   const Mesh in = nuctest::torus(48, 16);
   Expect e;
