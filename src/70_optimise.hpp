@@ -188,7 +188,6 @@ class IncrementalCoverage {
   std::vector<double> old_, new_, cx_, cy_, cz_;
   std::vector<float> fpose_, fq_;  // single-precision copies for the SIMD contact test
   std::vector<uint32_t> fmask_;
-  Vec3 box_lo_, box_hi_;           // the current chunk's candidate box
   std::vector<Index> cand_;
   bool has_before_ = false, has_after_ = false;
   Vec3 before_p_, before_n_, after_p_, after_n_;
@@ -743,8 +742,7 @@ long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
       }
     }
     chunk_.clear();
-    box_lo_ = lo3 - ext;
-    box_hi_ = hi3 + ext;
+    const double box_diagonal = (hi3 - lo3 + 2 * ext).norm();  // bounds |q - O| for the float test
     if (chunks == 1) {
       // one query: every sample appears once, no de-duplication needed. (No finer cull
       // of the box's corners: their masks are zero on both sides, which the SIMD test
@@ -850,9 +848,9 @@ long long IncrementalCoverage::scan(Index no, Index nn, double r2, double d) {
           fq_[2 * n8 + c] = float(QZ[c] - O[2]);
         }
         for (size_t c = nc; c < n8; ++c) fq_[c] = fq_[n8 + c] = fq_[2 * n8 + c] = 1e18f;  // far: never in, never near
-        // rounding bounds: coordinates within `ext` of the origin carry at most ext 2^-24
+        // rounding bounds: coordinates within the box diagonal D of the origin carry at most D 2^-24
         // each; the margins are 16x the resulting error of h and of lat
-        const double ext = (box_hi_ - box_lo_).norm() + 1e-300, e = 2.4e-7 * (ext + R_);
+        const double e = 2.4e-7 * (box_diagonal + R_);
         fmask_.resize(3 * n8);
         detail::ContactBatch cb;
         cb.q = fq_.data(); cb.n = n8; cb.pose = fpose_.data(); cb.np = np;
