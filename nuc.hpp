@@ -53,6 +53,7 @@
 //   Edge subdivision (paper Eq. 1)
 //   Coverage skeleton (paper Step 2, Eqs. 2-4, Theorems 1-2)
 //   Surfaces: the one interface every downstream stage sees
+//   Chart grids: quads in rows, for the turn-reducing skeleton
 //   Analytic surfaces: saddles and the wok
 //   Mesh surfaces
 //   Built-in benchmark surfaces
@@ -654,6 +655,10 @@ struct SkeletonParams {
   /// PCA of face centroids); when the two largest extents agree within 5 %, the
   /// direction in their plane closest to the x axis (so symmetric parts get a stable one).
   Vec3 direction = Vec3::Zero();
+  /// Strategy `aligned`: a run direction per facet (size = faces; empty = `direction`
+  /// everywhere), e.g. ChartGrid::row_direction, so runs can follow curved rows. The
+  /// sideways side of facet f is then n_f x d_f.
+  std::vector<Vec3> face_directions;
 };
 
 /// Per-component summary of a skeleton.
@@ -713,6 +718,30 @@ class Surface {
   /// otherwise. (A virtual rather than dynamic_cast, so the core builds with -fno-rtti.)
   virtual const Mesh* as_mesh() const { return nullptr; }
 };
+
+// [SECTION] Chart grids: quads in rows, for the turn-reducing skeleton
+/// What chart_grid() made besides the mesh.
+struct ChartGrid {
+  /// Per face: the unit 3-D direction of its row (the chart's u or v line through it).
+  std::vector<Vec3> row_direction;
+  Index rows = 0, columns = 0;  ///< lattice cells across and along the rows
+  bool rows_along_u = true;     ///< rows follow the u lines (else the v lines)
+  Index corner_face = kNone;    ///< the first cell of the first row (a boundary face)
+};
+
+/// A quad mesh of a charted surface (has_chart()) in rows: the lattice of u and v lines
+/// spaced for about `cell` in 3-D (the mean speed |S_u|, resp. |S_v|, over the in-domain
+/// part of each line gives equal arc-length steps; the cell count per direction is the
+/// nearest integer, at least 1), keeping the cells whose centre is in the trimmed domain,
+/// vertices at S(u, v). Rows run along the direction of larger arc length (fewer rows,
+/// so fewer U-turns of the walk). Where two kept cells would share only a corner (a
+/// non-manifold vertex), the one with fewer kept edge neighbours is dropped. Faces are
+/// oriented so their normals agree with the surface's. Why: the walk around a snake of
+/// such rows (SkeletonStrategy::aligned) visits the sub-facet centres on straight lines a
+/// half cell apart, a boustrophedon, where a triangle strip zigzags at every facet.
+/// Errors: Code::invalid_argument (no chart, cell <= 0 or not finite, no cell inside),
+/// Code::budget_exceeded (more than 20 million cells).
+Status chart_grid(const Surface& surface, double cell, Mesh& out, ChartGrid* info = nullptr);
 
 // [SECTION] Analytic surfaces: saddles and the wok
 /// A height field z = f(x, y) over a chart domain centred at the origin: the square
@@ -1581,6 +1610,10 @@ struct OptimiseParams {
   /// The rounded path is kept only if its objective on 2x fresh samples is no worse
   /// than the polyline's (OptimiseReport::rounded). 0 = keep the optimised polyline.
   int round_corners = 2;
+  /// Weight of the path's turning in the objective, in Cost per radian: a move is kept
+  /// when (change of the objective) / samples + turn_penalty x (change of the turning
+  /// angles at the waypoints it affects) < 0. 0 = the paper's rule (coverage only).
+  double turn_penalty = 0;
 };
 
 /// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
@@ -1864,6 +1897,7 @@ struct ResolutionParams {
 enum class MeshSource : int {
   remesh = 0,      ///< remesh() (of a MeshSurface's mesh, or of a fine tessellation)
   tessellate = 1,  ///< Surface::tessellate(L) as it is (analytic surfaces)
+  chart_grid = 2,  ///< chart_grid(L): quads in rows (charted surfaces; see PlanParams::aligned_grid)
 };
 const char* mesh_source_name(MeshSource s) noexcept;
 
@@ -1886,6 +1920,19 @@ struct PlanParams {
   /// straight runs meet the boundary at awkward angles and leave more to the optimiser.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
+  /// Strategy `aligned` on a charted surface (not a MeshSurface): the mesh is chart_grid()
+  /// at L (MeshSource::chart_grid, whatever `source` says), its rows the runs and its
+  /// corner cell the root, so the path is a boustrophedon of half-cell spacing that the
+  /// optimiser then adapts. false (or a surface without a chart): the mesh from `source`
+  /// and runs along `direction`.
+  bool aligned_grid = true;
+  /// On that chart-grid route these replace optimise.turn_penalty and
+  /// optimise.resample_every: a boustrophedon keeps its low turning only if the optimiser
+  /// pays for turns (1e-3 Cost per radian: on the benchmark saddles T stays near the
+  /// skeleton's while the Cost falls as far as without it), and its passes, which have
+  /// less slack than the paper's walk, fit themselves to a sample set sooner (bench/table2).
+  double aligned_turn_penalty = 1e-3;
+  size_t aligned_resample_every = 2000;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -5816,8 +5863,9 @@ inline void principal_axes(const Mesh& m, Vec3& d, Vec3& e) {
   e = a2;
 }
 
-inline void align_field(const Mesh& m, const Vec3& dir, AlignField& af) {
+inline void align_field(const Mesh& m, const Vec3& dir, const std::vector<Vec3>& face_dirs, AlignField& af) {
   Vec3 d, e;
+  const bool per_face = Index(face_dirs.size()) == m.num_faces();
   if (dir.squaredNorm() > 0 && finite3(dir)) {
     d = dir.normalized();
     Vec3 a, b;
@@ -5837,9 +5885,13 @@ inline void align_field(const Mesh& m, const Vec3& dir, AlignField& af) {
     Vec3 n = m.face_area_vector(f);
     n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3(Vec3::Zero());
     Vec3 df = d - d.dot(n) * n;
+    if (per_face && finite3(face_dirs[f])) {
+      const Vec3 g = face_dirs[f] - face_dirs[f].dot(n) * n;
+      if (g.norm() > 1e-9 * face_dirs[f].norm()) df = g;
+    }
     if (df.norm() < 1e-9) df = e - e.dot(n) * n;  // facet orthogonal to d
     df.normalize();
-    const Vec3 ef = n.cross(df).dot(e) >= 0 ? Vec3(n.cross(df)) : Vec3(-n.cross(df));
+    const Vec3 ef = per_face || n.cross(df).dot(e) >= 0 ? Vec3(n.cross(df)) : Vec3(-n.cross(df));
     af.key[f] = c.dot(e) + 0.1 * c.dot(d);
     const Index sz = m.face_size(f);
     for (Index i = 0; i < sz; ++i) {
@@ -5966,9 +6018,12 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
   if (params.start_facet != kNone && (params.start_facet < 0 || params.start_facet >= nf))
     return error(Code::invalid_argument, "skeleton: start_facet " + std::to_string(params.start_facet) +
                                              " out of range [0, " + std::to_string(nf) + ")");
+  if (!params.face_directions.empty() && Index(params.face_directions.size()) != nf)
+    return error(Code::invalid_argument, "skeleton: face_directions has " + std::to_string(params.face_directions.size()) +
+                                             " entries for " + std::to_string(nf) + " faces");
   const Topology topo = compute_topology(m, adj);
   detail::AlignField field;
-  if (params.strategy == SkeletonStrategy::aligned) detail::align_field(m, params.direction, field);
+  if (params.strategy == SkeletonStrategy::aligned) detail::align_field(m, params.direction, params.face_directions, field);
   const std::vector<Vec3> vn = params.surface ? std::vector<Vec3>() : vertex_normals(m);
   // component order: the pinned start's component first, then by lowest facet index
   std::vector<Index> comp_root(size_t(topo.components), kNone), comp_size(size_t(topo.components), 0);
@@ -6087,6 +6142,148 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
 }  // namespace nuc
 // ---- 50_surface.hpp (implementation) ---------------------------------------
 namespace nuc {
+
+Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info) {
+  out.clear();
+  if (info) *info = ChartGrid();
+  if (!s.has_chart()) return error(Code::invalid_argument, "chart_grid: surface '" + s.name() + "' has no (u, v) chart");
+  if (!(cell > 0) || !std::isfinite(cell))
+    return error(Code::invalid_argument, "chart_grid: cell size must be a finite number > 0");
+  const Eigen::AlignedBox2d box = s.chart_bounds();
+  if (box.isEmpty() || !(box.sizes().minCoeff() > 0))
+    return error(Code::invalid_argument, "chart_grid: surface '" + s.name() + "' has an empty chart box");
+  const Vec2 lo = box.min(), hi = box.max();
+  // mean speeds |S_u|, |S_v| on a K x K lattice (in-domain points; the whole line where
+  // none is inside): the direction of larger arc length carries the rows
+  const int K = 128;
+  std::vector<double> su(K, 0), sv(K, 0), cu(K, 0), cv(K, 0), au(K, 0), av(K, 0);
+  for (int j = 0; j < K; ++j)
+    for (int i = 0; i < K; ++i) {
+      const Vec2 uv(lo.x() + (hi.x() - lo.x()) * i / (K - 1), lo.y() + (hi.y() - lo.y()) * j / (K - 1));
+      Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
+      s.eval(uv, &du, &dv);
+      const double a = du.norm(), b = dv.norm();
+      if (!std::isfinite(a) || !std::isfinite(b)) continue;
+      au[i] += a / K; av[j] += b / K;
+      if (s.chart_contains(uv)) { su[i] += a; cu[i] += 1; sv[j] += b; cv[j] += 1; }
+    }
+  // positions at equal steps of a cumulative length over K samples of [a, b]
+  auto split = [&](const std::vector<double>& speed, double a, double b, int n, std::vector<double>& at) {
+    std::vector<double> cum(K, 0);
+    for (int i = 1; i < K; ++i) cum[i] = cum[i - 1] + 0.5 * (speed[i] + speed[i - 1]) * (b - a) / (K - 1);
+    const double length = cum[K - 1];
+    at.assign(size_t(n) + 1, a);
+    int k = 0;
+    for (int m = 1; m < n; ++m) {
+      const double target = length * m / n;
+      while (k < K - 2 && cum[k + 1] < target) ++k;
+      const double seg = cum[k + 1] - cum[k];
+      const double f = seg > 0 ? std::min(1.0, std::max(0.0, (target - cum[k]) / seg)) : 0.0;
+      at[size_t(m)] = a + (b - a) * (k + f) / (K - 1);
+    }
+    at[size_t(n)] = b;
+  };
+  auto mean_speed = [&](std::vector<double>& sp, const std::vector<double>& cnt, const std::vector<double>& all, double a,
+                        double b) {
+    double len = 0;
+    for (int i = 0; i < K; ++i) sp[i] = cnt[i] > 0 ? sp[i] / cnt[i] : all[i];
+    for (int i = 1; i < K; ++i) len += 0.5 * (sp[i] + sp[i - 1]) * (b - a) / (K - 1);
+    return len;
+  };
+  const double len_u = mean_speed(su, cu, au, lo.x(), hi.x()), len_v = mean_speed(sv, cv, av, lo.y(), hi.y());
+  const bool along_u = len_u >= len_v;
+  // run coordinate a (along the rows), across coordinate b; uv(a, b)
+  const double a0 = along_u ? lo.x() : lo.y(), a1 = along_u ? hi.x() : hi.y();
+  const double b0 = along_u ? lo.y() : lo.x(), b1 = along_u ? hi.y() : hi.x();
+  auto uv_of = [&](double a, double b) { return along_u ? Vec2(a, b) : Vec2(b, a); };
+  const double ncol = std::max(1.0, std::round((along_u ? len_u : len_v) / cell));
+  const double nrow = std::max(1.0, std::round((along_u ? len_v : len_u) / cell));
+  if (!(ncol * nrow <= 2e7))
+    return error(Code::budget_exceeded, "chart_grid: more than 20 million cells at cell size " + std::to_string(cell));
+  const Index nc = Index(ncol), nr = Index(nrow);
+  std::vector<double> cols;
+  split(along_u ? su : sv, a0, a1, int(nc), cols);
+  // Per column line a_i, the row lines at equal steps of the length across the rows,
+  // |S_a x S_b| / |S_a| db (not |S_b| db): where the chart's lines are oblique the rows
+  // then keep their 3-D spacing (the walk's passes are a half cell apart across them).
+  std::vector<double> bs(size_t(nc + 1) * size_t(nr + 1));
+  {
+    std::vector<double> w(K), at;
+    for (Index i = 0; i <= nc; ++i) {
+      for (int k = 0; k < K; ++k) {
+        Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
+        s.eval(uv_of(cols[size_t(i)], b0 + (b1 - b0) * k / (K - 1)), &du, &dv);
+        const Vec3& da = along_u ? du : dv;
+        const double x = du.cross(dv).norm() / std::max(da.norm(), 1e-300);
+        w[size_t(k)] = std::isfinite(x) ? x : 0;
+      }
+      split(w, b0, b1, int(nr), at);
+      for (Index k = 0; k <= nr; ++k) bs[size_t(i) * size_t(nr + 1) + size_t(k)] = at[size_t(k)];
+    }
+  }
+  auto node = [&](Index i, Index k) { return uv_of(cols[size_t(i)], bs[size_t(i) * size_t(nr + 1) + size_t(k)]); };
+  std::vector<char> keep(size_t(nc) * size_t(nr), 0);
+  auto at = [&](Index i, Index k) -> char& { return keep[size_t(k) * size_t(nc) + size_t(i)]; };
+  auto kept = [&](Index i, Index k) { return i >= 0 && k >= 0 && i < nc && k < nr && at(i, k); };
+  auto centre = [&](Index i, Index k) { return Vec2(0.25 * (node(i, k) + node(i + 1, k) + node(i + 1, k + 1) + node(i, k + 1))); };
+  Index nkeep = 0;
+  for (Index k = 0; k < nr; ++k)
+    for (Index i = 0; i < nc; ++i)
+      if (s.chart_contains(centre(i, k))) at(i, k) = 1, ++nkeep;
+  // no vertex shared by two diagonal cells alone: drop the one with fewer edge neighbours
+  // (removals only, so this ends; a fixed scan order keeps it deterministic)
+  auto degree = [&](Index i, Index k) { return int(kept(i - 1, k)) + kept(i + 1, k) + kept(i, k - 1) + kept(i, k + 1); };
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (Index k = 0; k <= nr; ++k)
+      for (Index i = 0; i <= nc; ++i) {
+        // cells around node (i, k): a = (i-1, k-1), b = (i, k-1), c = (i-1, k), d = (i, k)
+        const bool a = kept(i - 1, k - 1), b = kept(i, k - 1), c = kept(i - 1, k), d = kept(i, k);
+        Index di = kNone, dk = kNone;
+        if (a && d && !b && !c) {
+          if (degree(i - 1, k - 1) < degree(i, k)) di = i - 1, dk = k - 1; else di = i, dk = k;
+        } else if (b && c && !a && !d) {
+          if (degree(i, k - 1) < degree(i - 1, k)) di = i, dk = k - 1; else di = i - 1, dk = k;
+        }
+        if (di != kNone) { at(di, dk) = 0; --nkeep; changed = true; }
+      }
+  }
+  if (nkeep == 0)
+    return error(Code::invalid_argument, "chart_grid: no cell of size " + std::to_string(cell) + " has its centre in the domain");
+  std::vector<Index> vid(size_t(nc + 1) * size_t(nr + 1), kNone);
+  auto vertex = [&](Index i, Index k) {
+    Index& id = vid[size_t(k) * size_t(nc + 1) + size_t(i)];
+    if (id == kNone) id = out.add_vertex(s.eval(node(i, k)).position);
+    return id;
+  };
+  // orientation: S_a x S_b against the surface normal at the first kept cell's centre
+  bool flip = false;
+  for (Index k = 0, found = 0; k < nr && !found; ++k)
+    for (Index i = 0; i < nc && !found; ++i)
+      if (at(i, k)) {
+        Vec3 du, dv;
+        const SurfacePoint sp = s.eval(centre(i, k), &du, &dv);
+        flip = (along_u ? du.cross(dv) : dv.cross(du)).dot(sp.normal) < 0;
+        found = 1;
+      }
+  ChartGrid g;
+  g.rows_along_u = along_u;
+  g.rows = nr;
+  g.columns = nc;
+  // faces row by row: the first face is the corner cell
+  for (Index k = 0; k < nr; ++k)
+    for (Index i = 0; i < nc; ++i) {
+      if (!at(i, k)) continue;
+      Index q[4] = {vertex(i, k), vertex(i + 1, k), vertex(i + 1, k + 1), vertex(i, k + 1)};
+      const Vec3 d = out.positions[q[1]] + out.positions[q[2]] - out.positions[q[0]] - out.positions[q[3]];
+      if (flip) std::swap(q[1], q[3]);
+      if (g.corner_face == kNone) g.corner_face = out.num_faces();
+      out.add_face(q, 4);
+      g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
+    }
+  if (info) *info = std::move(g);
+  return Status::Ok();
+}
 
 namespace detail {
 
@@ -10767,6 +10964,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   if (prm.hot_spot_every < 0) return error(Code::invalid_argument, "optimise: hot_spot_every must be >= 0");
   if (prm.round_corners < 0 || prm.round_corners > 4)
     return error(Code::invalid_argument, "optimise: round_corners must lie in [0, 4] (each round doubles the waypoints)");
+  if (!(prm.turn_penalty >= 0) || !std::isfinite(prm.turn_penalty))
+    return error(Code::invalid_argument, "optimise: turn_penalty must be >= 0 and finite");
   if (prm.over_penalty < 0 || prm.over_penalty > 1000)
     return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
   if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
@@ -11004,6 +11203,11 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     if (bad) continue;
     const long long dev = fc.propose_range(m0, mc, mp.data(), mn.data());
     bool accept = dev < fc.dev();
+    if (prm.turn_penalty > 0) {
+      double dturn = 0;
+      for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) dturn += turn_m(i, true) - turn_m(i, false);
+      accept = double(dev - fc.dev()) / double(N) + prm.turn_penalty * dturn < 0;
+    }
     if (!accept && dev == fc.dev() && (prm.smooth_ties || smooth_move)) {
       double before = 0, after = 0;
       for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) {
@@ -11064,6 +11268,7 @@ const char* mesh_source_name(MeshSource s) noexcept {
   switch (s) {
     case MeshSource::remesh: return "remesh";
     case MeshSource::tessellate: return "tessellate";
+    case MeshSource::chart_grid: return "chart-grid";
   }
   return "unknown";
 }
@@ -11111,12 +11316,16 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   const Mesh* mesh_surface = surface.as_mesh();  // the surface is a mesh: remesh that
 
   // mesh at edge L (timed as remeshing)
+  ChartGrid grid;  // of the last chart_grid mesh made (its row directions and corner)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
-    if (mesh_surface) {
+    grid = ChartGrid();
+    if (src == MeshSource::chart_grid) {
+      st = chart_grid(surface, L, m, &grid);
+    } else if (mesh_surface) {
       st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {
       Mesh fine;
@@ -11128,7 +11337,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.remesh += detail::seconds_since(t);
     return st;
   };
-  const MeshSource fixed_source = mesh_surface ? MeshSource::remesh : prm.source;
+  const bool use_grid = prm.strategy == SkeletonStrategy::aligned && prm.aligned_grid && !mesh_surface && surface.has_chart();
+  const MeshSource fixed_source =
+      use_grid ? MeshSource::chart_grid : (mesh_surface && prm.source != MeshSource::chart_grid ? MeshSource::remesh : prm.source);
   MeshSource source = fixed_source;
   SkeletonParams sp;
   sp.strategy = prm.strategy;
@@ -11136,12 +11347,19 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   sp.surface = &surface;
   auto make_skeleton = [&](const Mesh& m, Path& p, SkeletonInfo* info) -> Status {
     const auto t = std::chrono::steady_clock::now();
+    const bool on_grid = Index(grid.row_direction.size()) == m.num_faces() && grid.corner_face != kNone;
+    sp.face_directions = on_grid ? grid.row_direction : std::vector<Vec3>();
+    sp.start_facet = on_grid ? grid.corner_face : kNone;
     Status st = coverage_skeleton(m, sp, p, info);
     res.timings.skeleton += detail::seconds_since(t);
     return st;
   };
   OptimiseParams op = prm.optimise;
   op.seed = res.optimise_seed;
+  if (use_grid) {
+    op.turn_penalty = prm.aligned_turn_penalty;
+    op.resample_every = prm.aligned_resample_every;
+  }
 
   double L = prm.edge_length;
   Mesh mesh;
@@ -11174,7 +11392,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       return Status::Ok();
     };
     std::vector<MeshSource> sources{fixed_source};
-    if (!mesh_surface && prm.search_both_sources)
+    if (!mesh_surface && !use_grid && prm.search_both_sources && prm.source != MeshSource::chart_grid)
       sources = {MeshSource::remesh, MeshSource::tessellate};
     std::vector<ResolutionTrial> cands;
     for (size_t si = 0; si < sources.size(); ++si) {

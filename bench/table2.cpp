@@ -102,7 +102,7 @@ std::string target_check(const std::string& surface, const EvalResult& r) {
 void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::string, Paper>& paper) {
   std::printf("\n## nuc's method: `nuc plan SURFACE -r 0.02 -d 0.01` defaults (issue 6)\n\n");
   std::printf("| surface | strategy | U %% | C %% | O %% | Max | Cost | L m | T rad | paper C / Cost / T | targets | "
-              "fresh N = 100k: C %% / Max / Cost | edge L | wall s (CPU s) |\n");
+              "fresh N = 100k: C %% / Max / Cost | edge L, mesh | wall s (CPU s) |\n");
   std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|---|---:|---:|\n");
   for (const PlanRow& pr : rows) {
     auto it = paper.find(pr.surface + "/skeleton");
@@ -114,20 +114,21 @@ void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::strin
     }
     const EvalResult& r = pr.r;
     const EvalResult& f = pr.plan.eval;
-    std::printf("| %s | %s | %.2f | %.2f | %.2f | %d | **%.3f** | %.2f | %.0f | %s / %s / %s | %s | %.2f / %d / %.4f | %.2f r | %.0f (%.0f) |\n",
+    std::printf("| %s | %s | %.2f | %.2f | %.2f | %d | **%.3f** | %.2f | %.0f | %s / %s / %s | %s | %.2f / %d / %.4f | %.2f r, %s | %.0f (%.0f) |\n",
                 pr.surface.c_str(), pr.strategy.c_str(), 100 * r.U, 100 * r.C, 100 * r.O, r.max_count, r.cost, r.length,
                 r.turning, fmt(p.C, "%.2f").c_str(), fmt(p.cost, "%.3f").c_str(), fmt(p.T, "%.0f").c_str(),
-                target_check(pr.surface, r).c_str(), 100 * f.C, f.max_count, f.cost, pr.plan.edge_length / 0.02, pr.wall,
+                target_check(pr.surface, r).c_str(), 100 * f.C, f.max_count, f.cost, pr.plan.edge_length / 0.02, mesh_source_name(pr.plan.source), pr.wall,
                 pr.cpu);
   }
   // turn-reducing strategy against `paper`: T at most 0.6x at equal or lower Cost
-  std::printf("\n| surface | T aligned / T paper | Cost aligned / Cost paper | target (T <= 0.6x at <= Cost) |\n|---|---:|---:|---|\n");
+  std::printf("\n| surface | T aligned / T paper | Cost aligned / Cost paper | fresh 100k: Cost aligned / Cost paper | target (T <= 0.6x at <= Cost) |\n|---|---:|---:|---:|---|\n");
   for (size_t i = 0; i + 1 < rows.size(); ++i) {
     const PlanRow& b = rows[i];  // paper
     const PlanRow& a = rows[i + 1];  // aligned
     if (a.surface != b.surface || a.strategy != "aligned" || b.strategy != "paper" || !a.ok || !b.ok) continue;
     const double tr = a.r.turning / b.r.turning, cr = a.r.cost / b.r.cost;
-    std::printf("| %s | %.2f | %.2f | %s |\n", a.surface.c_str(), tr, cr, tr <= 0.6 && cr <= 1 ? "ok" : "MISS");
+    std::printf("| %s | %.2f | %.2f | %.2f | %s |\n", a.surface.c_str(), tr, cr, a.plan.eval.cost / b.plan.eval.cost,
+                tr <= 0.6 && cr <= 1 ? "ok" : "MISS");
   }
 }
 

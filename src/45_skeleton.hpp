@@ -48,6 +48,10 @@ struct SkeletonParams {
   /// PCA of face centroids); when the two largest extents agree within 5 %, the
   /// direction in their plane closest to the x axis (so symmetric parts get a stable one).
   Vec3 direction = Vec3::Zero();
+  /// Strategy `aligned`: a run direction per facet (size = faces; empty = `direction`
+  /// everywhere), e.g. ChartGrid::row_direction, so runs can follow curved rows. The
+  /// sideways side of facet f is then n_f x d_f.
+  std::vector<Vec3> face_directions;
 };
 
 /// Per-component summary of a skeleton.
@@ -192,8 +196,9 @@ inline void principal_axes(const Mesh& m, Vec3& d, Vec3& e) {
   e = a2;
 }
 
-inline void align_field(const Mesh& m, const Vec3& dir, AlignField& af) {
+inline void align_field(const Mesh& m, const Vec3& dir, const std::vector<Vec3>& face_dirs, AlignField& af) {
   Vec3 d, e;
+  const bool per_face = Index(face_dirs.size()) == m.num_faces();
   if (dir.squaredNorm() > 0 && finite3(dir)) {
     d = dir.normalized();
     Vec3 a, b;
@@ -213,9 +218,13 @@ inline void align_field(const Mesh& m, const Vec3& dir, AlignField& af) {
     Vec3 n = m.face_area_vector(f);
     n = n.norm() > 0 ? Vec3(n.normalized()) : Vec3(Vec3::Zero());
     Vec3 df = d - d.dot(n) * n;
+    if (per_face && finite3(face_dirs[f])) {
+      const Vec3 g = face_dirs[f] - face_dirs[f].dot(n) * n;
+      if (g.norm() > 1e-9 * face_dirs[f].norm()) df = g;
+    }
     if (df.norm() < 1e-9) df = e - e.dot(n) * n;  // facet orthogonal to d
     df.normalize();
-    const Vec3 ef = n.cross(df).dot(e) >= 0 ? Vec3(n.cross(df)) : Vec3(-n.cross(df));
+    const Vec3 ef = per_face || n.cross(df).dot(e) >= 0 ? Vec3(n.cross(df)) : Vec3(-n.cross(df));
     af.key[f] = c.dot(e) + 0.1 * c.dot(d);
     const Index sz = m.face_size(f);
     for (Index i = 0; i < sz; ++i) {
@@ -342,9 +351,12 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
   if (params.start_facet != kNone && (params.start_facet < 0 || params.start_facet >= nf))
     return error(Code::invalid_argument, "skeleton: start_facet " + std::to_string(params.start_facet) +
                                              " out of range [0, " + std::to_string(nf) + ")");
+  if (!params.face_directions.empty() && Index(params.face_directions.size()) != nf)
+    return error(Code::invalid_argument, "skeleton: face_directions has " + std::to_string(params.face_directions.size()) +
+                                             " entries for " + std::to_string(nf) + " faces");
   const Topology topo = compute_topology(m, adj);
   detail::AlignField field;
-  if (params.strategy == SkeletonStrategy::aligned) detail::align_field(m, params.direction, field);
+  if (params.strategy == SkeletonStrategy::aligned) detail::align_field(m, params.direction, params.face_directions, field);
   const std::vector<Vec3> vn = params.surface ? std::vector<Vec3>() : vertex_normals(m);
   // component order: the pinned start's component first, then by lowest facet index
   std::vector<Index> comp_root(size_t(topo.components), kNone), comp_size(size_t(topo.components), 0);

@@ -41,6 +41,30 @@ class Surface {
   virtual const Mesh* as_mesh() const { return nullptr; }
 };
 
+// [SECTION] Chart grids: quads in rows, for the turn-reducing skeleton
+/// What chart_grid() made besides the mesh.
+struct ChartGrid {
+  /// Per face: the unit 3-D direction of its row (the chart's u or v line through it).
+  std::vector<Vec3> row_direction;
+  Index rows = 0, columns = 0;  ///< lattice cells across and along the rows
+  bool rows_along_u = true;     ///< rows follow the u lines (else the v lines)
+  Index corner_face = kNone;    ///< the first cell of the first row (a boundary face)
+};
+
+/// A quad mesh of a charted surface (has_chart()) in rows: the lattice of u and v lines
+/// spaced for about `cell` in 3-D (the mean speed |S_u|, resp. |S_v|, over the in-domain
+/// part of each line gives equal arc-length steps; the cell count per direction is the
+/// nearest integer, at least 1), keeping the cells whose centre is in the trimmed domain,
+/// vertices at S(u, v). Rows run along the direction of larger arc length (fewer rows,
+/// so fewer U-turns of the walk). Where two kept cells would share only a corner (a
+/// non-manifold vertex), the one with fewer kept edge neighbours is dropped. Faces are
+/// oriented so their normals agree with the surface's. Why: the walk around a snake of
+/// such rows (SkeletonStrategy::aligned) visits the sub-facet centres on straight lines a
+/// half cell apart, a boustrophedon, where a triangle strip zigzags at every facet.
+/// Errors: Code::invalid_argument (no chart, cell <= 0 or not finite, no cell inside),
+/// Code::budget_exceeded (more than 20 million cells).
+Status chart_grid(const Surface& surface, double cell, Mesh& out, ChartGrid* info = nullptr);
+
 // [SECTION] Analytic surfaces: saddles and the wok
 /// A height field z = f(x, y) over a chart domain centred at the origin: the square
 /// [-a, a]^2 or the disc x^2 + y^2 <= a^2. The chart is (u, v) = (x, y); the normal is
@@ -211,6 +235,148 @@ std::unique_ptr<Surface> make_builtin_surface(const std::string& name, Status* s
 }  // namespace nuc
 //@@IMPLEMENTATION
 namespace nuc {
+
+Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info) {
+  out.clear();
+  if (info) *info = ChartGrid();
+  if (!s.has_chart()) return error(Code::invalid_argument, "chart_grid: surface '" + s.name() + "' has no (u, v) chart");
+  if (!(cell > 0) || !std::isfinite(cell))
+    return error(Code::invalid_argument, "chart_grid: cell size must be a finite number > 0");
+  const Eigen::AlignedBox2d box = s.chart_bounds();
+  if (box.isEmpty() || !(box.sizes().minCoeff() > 0))
+    return error(Code::invalid_argument, "chart_grid: surface '" + s.name() + "' has an empty chart box");
+  const Vec2 lo = box.min(), hi = box.max();
+  // mean speeds |S_u|, |S_v| on a K x K lattice (in-domain points; the whole line where
+  // none is inside): the direction of larger arc length carries the rows
+  const int K = 128;
+  std::vector<double> su(K, 0), sv(K, 0), cu(K, 0), cv(K, 0), au(K, 0), av(K, 0);
+  for (int j = 0; j < K; ++j)
+    for (int i = 0; i < K; ++i) {
+      const Vec2 uv(lo.x() + (hi.x() - lo.x()) * i / (K - 1), lo.y() + (hi.y() - lo.y()) * j / (K - 1));
+      Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
+      s.eval(uv, &du, &dv);
+      const double a = du.norm(), b = dv.norm();
+      if (!std::isfinite(a) || !std::isfinite(b)) continue;
+      au[i] += a / K; av[j] += b / K;
+      if (s.chart_contains(uv)) { su[i] += a; cu[i] += 1; sv[j] += b; cv[j] += 1; }
+    }
+  // positions at equal steps of a cumulative length over K samples of [a, b]
+  auto split = [&](const std::vector<double>& speed, double a, double b, int n, std::vector<double>& at) {
+    std::vector<double> cum(K, 0);
+    for (int i = 1; i < K; ++i) cum[i] = cum[i - 1] + 0.5 * (speed[i] + speed[i - 1]) * (b - a) / (K - 1);
+    const double length = cum[K - 1];
+    at.assign(size_t(n) + 1, a);
+    int k = 0;
+    for (int m = 1; m < n; ++m) {
+      const double target = length * m / n;
+      while (k < K - 2 && cum[k + 1] < target) ++k;
+      const double seg = cum[k + 1] - cum[k];
+      const double f = seg > 0 ? std::min(1.0, std::max(0.0, (target - cum[k]) / seg)) : 0.0;
+      at[size_t(m)] = a + (b - a) * (k + f) / (K - 1);
+    }
+    at[size_t(n)] = b;
+  };
+  auto mean_speed = [&](std::vector<double>& sp, const std::vector<double>& cnt, const std::vector<double>& all, double a,
+                        double b) {
+    double len = 0;
+    for (int i = 0; i < K; ++i) sp[i] = cnt[i] > 0 ? sp[i] / cnt[i] : all[i];
+    for (int i = 1; i < K; ++i) len += 0.5 * (sp[i] + sp[i - 1]) * (b - a) / (K - 1);
+    return len;
+  };
+  const double len_u = mean_speed(su, cu, au, lo.x(), hi.x()), len_v = mean_speed(sv, cv, av, lo.y(), hi.y());
+  const bool along_u = len_u >= len_v;
+  // run coordinate a (along the rows), across coordinate b; uv(a, b)
+  const double a0 = along_u ? lo.x() : lo.y(), a1 = along_u ? hi.x() : hi.y();
+  const double b0 = along_u ? lo.y() : lo.x(), b1 = along_u ? hi.y() : hi.x();
+  auto uv_of = [&](double a, double b) { return along_u ? Vec2(a, b) : Vec2(b, a); };
+  const double ncol = std::max(1.0, std::round((along_u ? len_u : len_v) / cell));
+  const double nrow = std::max(1.0, std::round((along_u ? len_v : len_u) / cell));
+  if (!(ncol * nrow <= 2e7))
+    return error(Code::budget_exceeded, "chart_grid: more than 20 million cells at cell size " + std::to_string(cell));
+  const Index nc = Index(ncol), nr = Index(nrow);
+  std::vector<double> cols;
+  split(along_u ? su : sv, a0, a1, int(nc), cols);
+  // Per column line a_i, the row lines at equal steps of the length across the rows,
+  // |S_a x S_b| / |S_a| db (not |S_b| db): where the chart's lines are oblique the rows
+  // then keep their 3-D spacing (the walk's passes are a half cell apart across them).
+  std::vector<double> bs(size_t(nc + 1) * size_t(nr + 1));
+  {
+    std::vector<double> w(K), at;
+    for (Index i = 0; i <= nc; ++i) {
+      for (int k = 0; k < K; ++k) {
+        Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
+        s.eval(uv_of(cols[size_t(i)], b0 + (b1 - b0) * k / (K - 1)), &du, &dv);
+        const Vec3& da = along_u ? du : dv;
+        const double x = du.cross(dv).norm() / std::max(da.norm(), 1e-300);
+        w[size_t(k)] = std::isfinite(x) ? x : 0;
+      }
+      split(w, b0, b1, int(nr), at);
+      for (Index k = 0; k <= nr; ++k) bs[size_t(i) * size_t(nr + 1) + size_t(k)] = at[size_t(k)];
+    }
+  }
+  auto node = [&](Index i, Index k) { return uv_of(cols[size_t(i)], bs[size_t(i) * size_t(nr + 1) + size_t(k)]); };
+  std::vector<char> keep(size_t(nc) * size_t(nr), 0);
+  auto at = [&](Index i, Index k) -> char& { return keep[size_t(k) * size_t(nc) + size_t(i)]; };
+  auto kept = [&](Index i, Index k) { return i >= 0 && k >= 0 && i < nc && k < nr && at(i, k); };
+  auto centre = [&](Index i, Index k) { return Vec2(0.25 * (node(i, k) + node(i + 1, k) + node(i + 1, k + 1) + node(i, k + 1))); };
+  Index nkeep = 0;
+  for (Index k = 0; k < nr; ++k)
+    for (Index i = 0; i < nc; ++i)
+      if (s.chart_contains(centre(i, k))) at(i, k) = 1, ++nkeep;
+  // no vertex shared by two diagonal cells alone: drop the one with fewer edge neighbours
+  // (removals only, so this ends; a fixed scan order keeps it deterministic)
+  auto degree = [&](Index i, Index k) { return int(kept(i - 1, k)) + kept(i + 1, k) + kept(i, k - 1) + kept(i, k + 1); };
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (Index k = 0; k <= nr; ++k)
+      for (Index i = 0; i <= nc; ++i) {
+        // cells around node (i, k): a = (i-1, k-1), b = (i, k-1), c = (i-1, k), d = (i, k)
+        const bool a = kept(i - 1, k - 1), b = kept(i, k - 1), c = kept(i - 1, k), d = kept(i, k);
+        Index di = kNone, dk = kNone;
+        if (a && d && !b && !c) {
+          if (degree(i - 1, k - 1) < degree(i, k)) di = i - 1, dk = k - 1; else di = i, dk = k;
+        } else if (b && c && !a && !d) {
+          if (degree(i, k - 1) < degree(i - 1, k)) di = i, dk = k - 1; else di = i - 1, dk = k;
+        }
+        if (di != kNone) { at(di, dk) = 0; --nkeep; changed = true; }
+      }
+  }
+  if (nkeep == 0)
+    return error(Code::invalid_argument, "chart_grid: no cell of size " + std::to_string(cell) + " has its centre in the domain");
+  std::vector<Index> vid(size_t(nc + 1) * size_t(nr + 1), kNone);
+  auto vertex = [&](Index i, Index k) {
+    Index& id = vid[size_t(k) * size_t(nc + 1) + size_t(i)];
+    if (id == kNone) id = out.add_vertex(s.eval(node(i, k)).position);
+    return id;
+  };
+  // orientation: S_a x S_b against the surface normal at the first kept cell's centre
+  bool flip = false;
+  for (Index k = 0, found = 0; k < nr && !found; ++k)
+    for (Index i = 0; i < nc && !found; ++i)
+      if (at(i, k)) {
+        Vec3 du, dv;
+        const SurfacePoint sp = s.eval(centre(i, k), &du, &dv);
+        flip = (along_u ? du.cross(dv) : dv.cross(du)).dot(sp.normal) < 0;
+        found = 1;
+      }
+  ChartGrid g;
+  g.rows_along_u = along_u;
+  g.rows = nr;
+  g.columns = nc;
+  // faces row by row: the first face is the corner cell
+  for (Index k = 0; k < nr; ++k)
+    for (Index i = 0; i < nc; ++i) {
+      if (!at(i, k)) continue;
+      Index q[4] = {vertex(i, k), vertex(i + 1, k), vertex(i + 1, k + 1), vertex(i, k + 1)};
+      const Vec3 d = out.positions[q[1]] + out.positions[q[2]] - out.positions[q[0]] - out.positions[q[3]];
+      if (flip) std::swap(q[1], q[3]);
+      if (g.corner_face == kNone) g.corner_face = out.num_faces();
+      out.add_face(q, 4);
+      g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
+    }
+  if (info) *info = std::move(g);
+  return Status::Ok();
+}
 
 namespace detail {
 

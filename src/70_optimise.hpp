@@ -109,6 +109,10 @@ struct OptimiseParams {
   /// The rounded path is kept only if its objective on 2x fresh samples is no worse
   /// than the polyline's (OptimiseReport::rounded). 0 = keep the optimised polyline.
   int round_corners = 2;
+  /// Weight of the path's turning in the objective, in Cost per radian: a move is kept
+  /// when (change of the objective) / samples + turn_penalty x (change of the turning
+  /// angles at the waypoints it affects) < 0. 0 = the paper's rule (coverage only).
+  double turn_penalty = 0;
 };
 
 /// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
@@ -392,6 +396,7 @@ struct ResolutionParams {
 enum class MeshSource : int {
   remesh = 0,      ///< remesh() (of a MeshSurface's mesh, or of a fine tessellation)
   tessellate = 1,  ///< Surface::tessellate(L) as it is (analytic surfaces)
+  chart_grid = 2,  ///< chart_grid(L): quads in rows (charted surfaces; see PlanParams::aligned_grid)
 };
 const char* mesh_source_name(MeshSource s) noexcept;
 
@@ -414,6 +419,19 @@ struct PlanParams {
   /// straight runs meet the boundary at awkward angles and leave more to the optimiser.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
+  /// Strategy `aligned` on a charted surface (not a MeshSurface): the mesh is chart_grid()
+  /// at L (MeshSource::chart_grid, whatever `source` says), its rows the runs and its
+  /// corner cell the root, so the path is a boustrophedon of half-cell spacing that the
+  /// optimiser then adapts. false (or a surface without a chart): the mesh from `source`
+  /// and runs along `direction`.
+  bool aligned_grid = true;
+  /// On that chart-grid route these replace optimise.turn_penalty and
+  /// optimise.resample_every: a boustrophedon keeps its low turning only if the optimiser
+  /// pays for turns (1e-3 Cost per radian: on the benchmark saddles T stays near the
+  /// skeleton's while the Cost falls as far as without it), and its passes, which have
+  /// less slack than the paper's walk, fit themselves to a sample set sooner (bench/table2).
+  double aligned_turn_penalty = 1e-3;
+  size_t aligned_resample_every = 2000;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -1059,6 +1077,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   if (prm.hot_spot_every < 0) return error(Code::invalid_argument, "optimise: hot_spot_every must be >= 0");
   if (prm.round_corners < 0 || prm.round_corners > 4)
     return error(Code::invalid_argument, "optimise: round_corners must lie in [0, 4] (each round doubles the waypoints)");
+  if (!(prm.turn_penalty >= 0) || !std::isfinite(prm.turn_penalty))
+    return error(Code::invalid_argument, "optimise: turn_penalty must be >= 0 and finite");
   if (prm.over_penalty < 0 || prm.over_penalty > 1000)
     return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
   if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
@@ -1296,6 +1316,11 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     if (bad) continue;
     const long long dev = fc.propose_range(m0, mc, mp.data(), mn.data());
     bool accept = dev < fc.dev();
+    if (prm.turn_penalty > 0) {
+      double dturn = 0;
+      for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) dturn += turn_m(i, true) - turn_m(i, false);
+      accept = double(dev - fc.dev()) / double(N) + prm.turn_penalty * dturn < 0;
+    }
     if (!accept && dev == fc.dev() && (prm.smooth_ties || smooth_move)) {
       double before = 0, after = 0;
       for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1); ++i) {
@@ -1356,6 +1381,7 @@ const char* mesh_source_name(MeshSource s) noexcept {
   switch (s) {
     case MeshSource::remesh: return "remesh";
     case MeshSource::tessellate: return "tessellate";
+    case MeshSource::chart_grid: return "chart-grid";
   }
   return "unknown";
 }
@@ -1403,12 +1429,16 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   const Mesh* mesh_surface = surface.as_mesh();  // the surface is a mesh: remesh that
 
   // mesh at edge L (timed as remeshing)
+  ChartGrid grid;  // of the last chart_grid mesh made (its row directions and corner)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
-    if (mesh_surface) {
+    grid = ChartGrid();
+    if (src == MeshSource::chart_grid) {
+      st = chart_grid(surface, L, m, &grid);
+    } else if (mesh_surface) {
       st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {
       Mesh fine;
@@ -1420,7 +1450,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.remesh += detail::seconds_since(t);
     return st;
   };
-  const MeshSource fixed_source = mesh_surface ? MeshSource::remesh : prm.source;
+  const bool use_grid = prm.strategy == SkeletonStrategy::aligned && prm.aligned_grid && !mesh_surface && surface.has_chart();
+  const MeshSource fixed_source =
+      use_grid ? MeshSource::chart_grid : (mesh_surface && prm.source != MeshSource::chart_grid ? MeshSource::remesh : prm.source);
   MeshSource source = fixed_source;
   SkeletonParams sp;
   sp.strategy = prm.strategy;
@@ -1428,12 +1460,19 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   sp.surface = &surface;
   auto make_skeleton = [&](const Mesh& m, Path& p, SkeletonInfo* info) -> Status {
     const auto t = std::chrono::steady_clock::now();
+    const bool on_grid = Index(grid.row_direction.size()) == m.num_faces() && grid.corner_face != kNone;
+    sp.face_directions = on_grid ? grid.row_direction : std::vector<Vec3>();
+    sp.start_facet = on_grid ? grid.corner_face : kNone;
     Status st = coverage_skeleton(m, sp, p, info);
     res.timings.skeleton += detail::seconds_since(t);
     return st;
   };
   OptimiseParams op = prm.optimise;
   op.seed = res.optimise_seed;
+  if (use_grid) {
+    op.turn_penalty = prm.aligned_turn_penalty;
+    op.resample_every = prm.aligned_resample_every;
+  }
 
   double L = prm.edge_length;
   Mesh mesh;
@@ -1466,7 +1505,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       return Status::Ok();
     };
     std::vector<MeshSource> sources{fixed_source};
-    if (!mesh_surface && prm.search_both_sources)
+    if (!mesh_surface && !use_grid && prm.search_both_sources && prm.source != MeshSource::chart_grid)
       sources = {MeshSource::remesh, MeshSource::tessellate};
     std::vector<ResolutionTrial> cands;
     for (size_t si = 0; si < sources.size(); ++si) {

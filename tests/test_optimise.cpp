@@ -567,3 +567,234 @@ TEST_CASE("plan_path: user meshes (closed, genus 1, holes)") {
 }
 
 }  // TEST_SUITE
+
+// ---- chart grids and the turn-reducing route (strategy aligned on a charted surface) ----
+
+namespace {
+
+// Turning of a polyline (sum of the angles at its interior waypoints, per segment).
+double polyline_turning(const Path& p) {
+  double T = 0;
+  for (double t : turns(p)) T += t;
+  return T;
+}
+
+// A bilinear plane patch [0, 1]^2 trimmed to a disc of radius 0.4 (a 64-gon).
+BSplineSurface trimmed_disc_patch() {
+  std::vector<Vec2> loop;
+  for (int k = 0; k < 64; ++k) {
+    const double a = 2 * 3.14159265358979323846 * k / 64;
+    loop.push_back(Vec2(0.5 + 0.4 * std::cos(a), 0.5 + 0.4 * std::sin(a)));
+  }
+  BSplineSurface s;
+  const Status st = BSplineSurface::create(1, 1, {0, 0, 1, 1}, {0, 0, 1, 1},
+                                           {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0)}, {loop}, s);
+  REQUIRE_MESSAGE(st.ok(), st.message);
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; errors named") {
+  auto s = make_builtin_surface("saddle-steep");
+  const double cell = 0.05;
+  Mesh m;
+  ChartGrid g;
+  REQUIRE(chart_grid(*s, cell, m, &g).ok());
+  REQUIRE(validate(m).ok());
+  CHECK(m.num_faces() == g.rows * g.columns);  // an untrimmed square: every cell kept
+  CHECK(g.rows >= 4);
+  CHECK(Index(g.row_direction.size()) == m.num_faces());
+  Adjacency adj;
+  REQUIRE(build_adjacency(m, adj).ok());
+  const Topology t = compute_topology(m, adj);
+  CHECK(t.components == 1);
+  CHECK(t.boundary_loops == 1);
+  CHECK(t.genus == 0);
+  bool corner_open = false;
+  for (Index h = m.face_offsets[g.corner_face]; h < m.face_offsets[g.corner_face + 1]; ++h)
+    corner_open = corner_open || adj.opposite[h] == kNone;
+  CHECK(corner_open);
+  double emin = 1e9, emax = 0;
+  int misaligned = 0, flipped = 0;
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    REQUIRE(m.face_size(f) == 4);
+    for (Index i = 0; i < 4; ++i) {
+      const double e = (m.positions[m.face_vertex(f, i)] - m.positions[m.face_vertex(f, (i + 1) % 4)]).norm();
+      emin = std::min(emin, e);
+      emax = std::max(emax, e);
+    }
+    const SurfacePoint sp = s->closest_point(m.face_centroid(f));
+    if (m.face_area_vector(f).dot(sp.normal) <= 0) ++flipped;
+    CHECK(std::abs(g.row_direction[f].norm() - 1) < 1e-9);
+    // the row direction runs along two of the quad's edges
+    const Vec3 e01 = (m.positions[m.face_vertex(f, 1)] - m.positions[m.face_vertex(f, 0)]).normalized();
+    const Vec3 e12 = (m.positions[m.face_vertex(f, 2)] - m.positions[m.face_vertex(f, 1)]).normalized();
+    if (std::max(std::abs(e01.dot(g.row_direction[f])), std::abs(e12.dot(g.row_direction[f]))) < 0.9) ++misaligned;
+  }
+  CHECK(flipped == 0);
+  CHECK(misaligned == 0);
+  CAPTURE(emin);
+  CAPTURE(emax);
+  CHECK(emin > 0.55 * cell);
+  CHECK(emax < 1.6 * cell);
+  // a trimmed chart: only cells inside, still a manifold disk
+  const BSplineSurface disc = trimmed_disc_patch();
+  REQUIRE(chart_grid(disc, 0.07, m, &g).ok());
+  REQUIRE(validate(m).ok());
+  REQUIRE(build_adjacency(m, adj).ok());
+  const Topology td = compute_topology(m, adj);
+  CHECK(td.components == 1);
+  CHECK(td.boundary_loops == 1);
+  CHECK(td.genus == 0);
+  double area = 0;
+  for (Index f = 0; f < m.num_faces(); ++f) {
+    area += m.face_area_vector(f).norm();
+    const Vec3 c = m.face_centroid(f);
+    CHECK((Vec2(c.x(), c.y()) - Vec2(0.5, 0.5)).norm() < 0.4);
+  }
+  CHECK(std::abs(area - 3.14159265358979323846 * 0.16) < 0.15 * 3.14159265358979323846 * 0.16);
+  // errors
+  const auto flat = flat_square(0.2);
+  Status st = chart_grid(*flat, 0.05, m);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("chart") != std::string::npos);
+  for (double bad : {0.0, -0.1, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    st = chart_grid(*s, bad, m);
+    CHECK(st.code == Code::invalid_argument);
+    CHECK(st.message.find("cell") != std::string::npos);
+  }
+  CHECK(chart_grid(*s, 1e-6, m).code == Code::budget_exceeded);
+}
+
+TEST_CASE("skeleton: strategy aligned on a chart grid walks a boustrophedon") {
+  const SaddleSurface plane(0.0, 0.15, "plane");
+  Mesh m;
+  ChartGrid g;
+  REQUIRE(chart_grid(plane, 0.05, m, &g).ok());
+  REQUIRE(g.rows == 6);
+  SkeletonParams sp;
+  sp.strategy = SkeletonStrategy::aligned;
+  sp.face_directions = g.row_direction;
+  sp.start_facet = g.corner_face;
+  Path a, p;
+  REQUIRE(coverage_skeleton(m, sp, a).ok());
+  CHECK(nuctest::check_skeleton(m, a) == "");
+  sp.strategy = SkeletonStrategy::paper;
+  sp.face_directions.clear();
+  sp.start_facet = kNone;
+  // 2 passes per row, joined by U-turns of two right angles each; straight in between
+  int straight = 0, right = 0, other = 0;
+  for (double t : turns(a)) {
+    if (t < 1e-9) ++straight;
+    else if (std::abs(t - 0.5 * 3.14159265358979323846) < 1e-9) ++right;
+    else ++other;
+  }
+  CAPTURE(straight);
+  CAPTURE(right);
+  CAPTURE(other);
+  CHECK(other == 0);
+  CHECK(right >= 2 * (2 * g.rows - 1));
+  CHECK(right <= 2 * (2 * g.rows - 1) + 2);  // plus the turn out of the start corner
+  // against the paper's walk on the surface's own triangles at the same edge length
+  Mesh tri;
+  REQUIRE(plane.tessellate(0.05, tri).ok());
+  REQUIRE(coverage_skeleton(tri, sp, p).ok());
+  CAPTURE(polyline_turning(a));
+  CAPTURE(polyline_turning(p));
+  CHECK(polyline_turning(a) < 0.6 * polyline_turning(p));
+  // the passes lie a half cell apart: every waypoint sits at a quarter-cell offset
+  for (const Waypoint& w : a.waypoints) {
+    const double fx = std::fmod(w.position.x() + 0.15, 0.05) / 0.05, fy = std::fmod(w.position.y() + 0.15, 0.05) / 0.05;
+    CHECK((std::abs(fx - 0.25) < 1e-9 || std::abs(fx - 0.75) < 1e-9));
+    CHECK((std::abs(fy - 0.25) < 1e-9 || std::abs(fy - 0.75) < 1e-9));
+  }
+  sp.strategy = SkeletonStrategy::aligned;
+  sp.face_directions.pop_back();
+  CHECK(coverage_skeleton(m, sp, a).code == Code::invalid_argument);
+}
+
+TEST_CASE("optimise_path: the turn penalty keeps a boustrophedon's turning low") {
+  auto s = make_builtin_surface("saddle-flat");
+  const Tool tool;
+  Mesh m;
+  ChartGrid g;
+  REQUIRE(chart_grid(*s, 0.09, m, &g).ok());
+  SkeletonParams sp;
+  sp.strategy = SkeletonStrategy::aligned;
+  sp.face_directions = g.row_direction;
+  sp.start_facet = g.corner_face;
+  sp.surface = s.get();
+  Path skel;
+  REQUIRE(coverage_skeleton(m, sp, skel).ok());
+  EvalParams ep;
+  ep.tool = tool;
+  ep.samples = 20000;
+  ep.seed = 91;
+  EvalResult e0;
+  REQUIRE(evaluate_coverage(*s, skel, ep, e0).ok());
+  double T[2], cost[2];
+  for (int k = 0; k < 2; ++k) {
+    OptimiseParams op = small_budget(80000);
+    // 3000 samples: one sample is 3.3e-4 of Cost, so 3e-3 per radian weighs a sample
+    // against a tenth of a radian of turning
+    op.turn_penalty = k == 0 ? 0.0 : 3e-3;
+    Path out;
+    REQUIRE(optimise_path(*s, skel, tool, op, out).ok());
+    EvalResult e;
+    REQUIRE(evaluate_coverage(*s, out, ep, e).ok());
+    T[k] = e.turning;
+    cost[k] = e.cost;
+  }
+  CAPTURE(e0.turning);
+  CAPTURE(e0.cost);
+  CAPTURE(T[0]);
+  CAPTURE(T[1]);
+  CAPTURE(cost[0]);
+  CAPTURE(cost[1]);
+  CHECK(T[1] < 0.85 * T[0]);
+  CHECK(T[1] < 1.15 * e0.turning);
+  CHECK(cost[1] < 0.7 * e0.cost);
+  CHECK(cost[1] < 1.25 * cost[0]);
+  OptimiseParams bad = small_budget(10);
+  Path out;
+  for (double v : {-1e-3, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.turn_penalty = v;
+    const Status st = optimise_path(*s, skel, tool, bad, out);
+    CHECK(st.code == Code::invalid_argument);
+    CHECK(st.message.find("turn_penalty") != std::string::npos);
+  }
+}
+
+TEST_CASE("plan_path: strategy aligned on a charted surface walks a chart grid") {
+  const SaddleSurface saddle(2.0, 0.08, "small saddle");
+  PlanParams pp;
+  pp.edge_length = 0.07;
+  pp.optimise = small_budget(8000);
+  pp.eval_samples = 20000;
+  pp.strategy = SkeletonStrategy::aligned;
+  PlanResult a, b;
+  REQUIRE(plan_path(saddle, pp, a).ok());
+  CHECK(a.source == MeshSource::chart_grid);
+  CHECK(std::string(mesh_source_name(a.source)) == "chart-grid");
+  for (Index f = 0; f < a.mesh.num_faces(); ++f) CHECK(a.mesh.face_size(f) == 4);
+  CHECK(nuctest::check_skeleton(a.mesh, a.skeleton) == "");
+  CHECK(a.eval.cost < a.skeleton_eval.cost);
+  REQUIRE(plan_path(saddle, pp, b).ok());
+  CHECK(same_path(a.path, b.path));
+  // off: the mesh from `source` (remesh); on a mesh surface there is no chart to grid
+  pp.aligned_grid = false;
+  REQUIRE(plan_path(saddle, pp, b).ok());
+  CHECK(b.source == MeshSource::remesh);
+  CHECK(b.mesh.face_size(0) == 3);
+  pp.aligned_grid = true;
+  const auto flat = flat_square(0.16);
+  REQUIRE(plan_path(*flat, pp, b).ok());
+  CHECK(b.source == MeshSource::remesh);
+  // asking for a chart grid where there is no chart is an error that says so
+  pp.source = MeshSource::chart_grid;
+  pp.strategy = SkeletonStrategy::paper;
+  const Status st = plan_path(*flat, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("chart") != std::string::npos);
+}

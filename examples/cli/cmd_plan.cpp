@@ -73,7 +73,7 @@ std::string open_metrics(const nuc::EvalResult& r) {
 
 int cmd_plan(const Args& args) {
   const char* usage =
-      "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate]\n"
+      "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate|chart-grid]\n"
       "                [--strategy S] [--iterations N | --time S] [--seed S] [--samples N]\n"
       "                [--round K] -o OUTDIR\n"
       "  Plans a non-revisiting uniform coverage path on SURFACE (a mesh file or a built-in\n"
@@ -81,7 +81,10 @@ int cmd_plan(const Args& args) {
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
       "  searched over L and, on built-in surfaces, over remeshing or the surface's own\n"
       "  tessellation; with --edge, --mesh picks, default remesh), coverage skeleton\n"
-      "  (--strategy paper (default), aligned or bfs),\n"
+      "  (--strategy paper (default), aligned or bfs; aligned on a charted surface, the\n"
+      "  saddles and the wok, walks a grid of quads in rows of its chart, a boustrophedon,\n"
+      "  and the optimiser then also pays for turns; --mesh chart-grid gives any strategy\n"
+      "  that grid),\n"
       "  stochastic optimisation (its corners then rounded by K rounds of corner cutting,\n"
       "  default 2, 0 = none), then a fresh evaluation with N samples (default 100000)\n"
       "  and a seed of its own. Deterministic for a seed with the default (iteration)\n"
@@ -117,8 +120,10 @@ int cmd_plan(const Args& args) {
       if (!(edge > 0)) return fail("plan", "--edge expects a positive length (metres)", 2);
       fixed_edge = true;
     } else if (a == "--mesh") {
-      if (!value(v) || (v != "remesh" && v != "tessellate")) return fail("plan", "--mesh expects remesh or tessellate", 2);
-      pp.source = v == "remesh" ? nuc::MeshSource::remesh : nuc::MeshSource::tessellate;
+      if (!value(v) || (v != "remesh" && v != "tessellate" && v != "chart-grid"))
+        return fail("plan", "--mesh expects remesh, tessellate or chart-grid", 2);
+      pp.source = v == "remesh" ? nuc::MeshSource::remesh
+                  : v == "tessellate" ? nuc::MeshSource::tessellate : nuc::MeshSource::chart_grid;
     } else if (a == "--auto") {
       fixed_edge = false;
       edge = 0;
