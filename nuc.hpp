@@ -741,7 +741,7 @@ struct ChartGrid {
 /// half cell apart, a boustrophedon, where a triangle strip zigzags at every facet.
 /// Errors: Code::invalid_argument (no chart, cell <= 0 or not finite, no cell inside),
 /// Code::budget_exceeded (more than 20 million cells).
-Status chart_grid(const Surface& surface, double cell, Mesh& out, ChartGrid* info = nullptr);
+Status chart_grid(const Surface& surface, double cell, Mesh& out, ChartGrid* info = nullptr, bool adaptive_rows = true);
 
 // [SECTION] Analytic surfaces: saddles and the wok
 /// A height field z = f(x, y) over a chart domain centred at the origin: the square
@@ -1932,6 +1932,9 @@ struct PlanParams {
   /// skeleton's while the Cost falls as far as without it), and its passes, which have
   /// less slack than the paper's walk, fit themselves to a sample set sooner (bench/table2).
   double aligned_turn_penalty = 1e-3;
+  /// chart_grid()'s adaptive_rows: rows per column from the column's own width (on the
+  /// steep saddle the width across the rows is 0.57 m in the middle and 0.34 m at the ends).
+  bool grid_adaptive_rows = true;
   size_t aligned_resample_every = 2000;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
@@ -6143,7 +6146,7 @@ Status coverage_skeleton(const Mesh& m, const SkeletonParams& params, Path& path
 // ---- 50_surface.hpp (implementation) ---------------------------------------
 namespace nuc {
 
-Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info) {
+Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info, bool adaptive_rows) {
   out.clear();
   if (info) *info = ChartGrid();
   if (!s.has_chart()) return error(Code::invalid_argument, "chart_grid: surface '" + s.name() + "' has no (u, v) chart");
@@ -6201,24 +6204,105 @@ Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info) {
   if (!(ncol * nrow <= 2e7))
     return error(Code::budget_exceeded, "chart_grid: more than 20 million cells at cell size " + std::to_string(cell));
   const Index nc = Index(ncol), nr = Index(nrow);
+  bool flip = false;  // faces listed against S_a x S_b (set from the first cell)
   std::vector<double> cols;
   split(along_u ? su : sv, a0, a1, int(nc), cols);
   // Per column line a_i, the row lines at equal steps of the length across the rows,
   // |S_a x S_b| / |S_a| db (not |S_b| db): where the chart's lines are oblique the rows
   // then keep their 3-D spacing (the walk's passes are a half cell apart across them).
   std::vector<double> bs(size_t(nc + 1) * size_t(nr + 1));
+  std::vector<std::vector<double>> across(size_t(nc) + 1, std::vector<double>(K));
+  std::vector<double> across_len(size_t(nc) + 1, 0.0);
   {
-    std::vector<double> w(K), at;
+    std::vector<double> at;
     for (Index i = 0; i <= nc; ++i) {
+      std::vector<double>& w = across[size_t(i)];
       for (int k = 0; k < K; ++k) {
         Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
         s.eval(uv_of(cols[size_t(i)], b0 + (b1 - b0) * k / (K - 1)), &du, &dv);
         const Vec3& da = along_u ? du : dv;
         const double x = du.cross(dv).norm() / std::max(da.norm(), 1e-300);
         w[size_t(k)] = std::isfinite(x) ? x : 0;
+        if (k > 0) across_len[size_t(i)] += 0.5 * (w[size_t(k)] + w[size_t(k - 1)]) * (b1 - b0) / (K - 1);
       }
       split(w, b0, b1, int(nr), at);
       for (Index k = 0; k <= nr; ++k) bs[size_t(i) * size_t(nr + 1) + size_t(k)] = at[size_t(k)];
+    }
+  }
+  if (adaptive_rows) {
+    // Rows per column line from that line's own length across the rows, neighbours at
+    // most one apart; where the count changes, one cell of the strip is a pentagon (two
+    // rows on one side, one on the other). Only where every cell is inside the domain
+    // (a trimmed chart keeps the regular lattice, whose corner-sharing cells are handled
+    // below).
+    std::vector<Index> m(size_t(nc) + 1);
+    for (Index i = 0; i <= nc; ++i) m[size_t(i)] = Index(std::max(1.0, std::round(across_len[size_t(i)] / cell)));
+    for (Index i = 0; i <= nc; ++i)  // the largest counts below m with neighbours one apart
+      for (Index j = 0; j <= nc; ++j) m[size_t(i)] = std::min(m[size_t(i)], m[size_t(j)] + std::abs(i - j));
+    const bool varies = *std::max_element(m.begin(), m.end()) != *std::min_element(m.begin(), m.end());
+    if (varies) {
+      std::vector<std::vector<Vec2>> nodes(size_t(nc) + 1);
+      std::vector<double> at;
+      for (Index i = 0; i <= nc; ++i) {
+        split(across[size_t(i)], b0, b1, int(m[size_t(i)]), at);
+        for (double b : at) nodes[size_t(i)].push_back(uv_of(cols[size_t(i)], b));
+      }
+      // cells of strip i as lists of (line, node) corners, in (a, b) counter-clockwise order
+      std::vector<std::vector<std::pair<Index, Index>>> cells;
+      std::vector<Index> cell_strip;
+      for (Index i = 0; i < nc; ++i) {
+        const Index ml = m[size_t(i)], mr = m[size_t(i + 1)];
+        const Index rows_here = std::min(ml, mr), j = rows_here / 2;  // the pentagon's row
+        for (Index k = 0; k < rows_here; ++k) {
+          const Index dl = ml > mr && k > j ? 1 : 0, dr = mr > ml && k > j ? 1 : 0;
+          std::vector<std::pair<Index, Index>> c = {{i, k + dl}, {i + 1, k + dr}, {i + 1, k + dr + 1}};
+          if (mr > ml && k == j) c.push_back({i + 1, k + 2});
+          if (ml > mr && k == j) c.push_back({i, k + 2});
+          c.push_back({i, k + dl + 1});
+          cells.push_back(std::move(c));
+          cell_strip.push_back(i);
+        }
+      }
+      bool inside = true;
+      for (const auto& c : cells) {
+        Vec2 ctr = Vec2::Zero();
+        for (auto [li, ni] : c) ctr += nodes[size_t(li)][size_t(ni)];
+        if (!s.chart_contains(ctr / double(c.size()))) { inside = false; break; }
+      }
+      if (inside) {
+        std::vector<std::vector<Index>> vid2(size_t(nc) + 1);
+        for (Index i = 0; i <= nc; ++i) vid2[size_t(i)].assign(nodes[size_t(i)].size(), kNone);
+        ChartGrid g;
+        g.rows_along_u = along_u;
+        g.rows = *std::max_element(m.begin(), m.end());
+        g.columns = nc;
+        std::vector<Index> q;
+        for (const auto& c : cells) {
+          q.clear();
+          Vec3 left = Vec3::Zero(), right = Vec3::Zero();
+          double nl = 0, nrt = 0;
+          Vec2 ctr = Vec2::Zero();
+          for (auto [li, ni] : c) {
+            Index& id = vid2[size_t(li)][size_t(ni)];
+            if (id == kNone) id = out.add_vertex(s.eval(nodes[size_t(li)][size_t(ni)]).position);
+            q.push_back(id);
+            ctr += nodes[size_t(li)][size_t(ni)];
+            if (li == c[0].first) left += out.positions[id], nl += 1; else right += out.positions[id], nrt += 1;
+          }
+          if (g.corner_face == kNone) {
+            Vec3 du, dv;
+            const SurfacePoint sp = s.eval(ctr / double(c.size()), &du, &dv);
+            flip = (along_u ? du.cross(dv) : dv.cross(du)).dot(sp.normal) < 0;
+            g.corner_face = 0;
+          }
+          if (flip) std::reverse(q.begin() + 1, q.end());
+          out.add_face(q.data(), Index(q.size()));
+          const Vec3 d = right / nrt - left / nl;
+          g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
+        }
+        if (info) *info = std::move(g);
+        return Status::Ok();
+      }
     }
   }
   auto node = [&](Index i, Index k) { return uv_of(cols[size_t(i)], bs[size_t(i) * size_t(nr + 1) + size_t(k)]); };
@@ -6257,7 +6341,6 @@ Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info) {
     return id;
   };
   // orientation: S_a x S_b against the surface normal at the first kept cell's centre
-  bool flip = false;
   for (Index k = 0, found = 0; k < nr && !found; ++k)
     for (Index i = 0; i < nc && !found; ++i)
       if (at(i, k)) {
@@ -11324,7 +11407,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     rm.target_edge_length = L;
     grid = ChartGrid();
     if (src == MeshSource::chart_grid) {
-      st = chart_grid(surface, L, m, &grid);
+      st = chart_grid(surface, L, m, &grid, prm.grid_adaptive_rows);
     } else if (mesh_surface) {
       st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {

@@ -431,6 +431,9 @@ struct PlanParams {
   /// skeleton's while the Cost falls as far as without it), and its passes, which have
   /// less slack than the paper's walk, fit themselves to a sample set sooner (bench/table2).
   double aligned_turn_penalty = 1e-3;
+  /// chart_grid()'s adaptive_rows: rows per column from the column's own width (on the
+  /// steep saddle the width across the rows is 0.57 m in the middle and 0.34 m at the ends).
+  bool grid_adaptive_rows = true;
   size_t aligned_resample_every = 2000;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
@@ -1437,7 +1440,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     rm.target_edge_length = L;
     grid = ChartGrid();
     if (src == MeshSource::chart_grid) {
-      st = chart_grid(surface, L, m, &grid);
+      st = chart_grid(surface, L, m, &grid, prm.grid_adaptive_rows);
     } else if (mesh_surface) {
       st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {

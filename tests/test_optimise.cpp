@@ -600,7 +600,7 @@ TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; error
   const double cell = 0.05;
   Mesh m;
   ChartGrid g;
-  REQUIRE(chart_grid(*s, cell, m, &g).ok());
+  REQUIRE(chart_grid(*s, cell, m, &g, false).ok());
   REQUIRE(validate(m).ok());
   CHECK(m.num_faces() == g.rows * g.columns);  // an untrimmed square: every cell kept
   CHECK(g.rows >= 4);
@@ -638,6 +638,51 @@ TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; error
   CAPTURE(emax);
   CHECK(emin > 0.55 * cell);
   CHECK(emax < 1.6 * cell);
+  // adaptive rows: rows per column from its own width, pentagons where the count
+  // changes; the spacing across the rows is then more even than on the regular lattice
+  auto across_spread = [](const Mesh& mm, const ChartGrid& gg) {
+    double lo = 1e9, hi = 0;
+    for (Index f = 0; f < mm.num_faces(); ++f)
+      for (Index i = 0; i < mm.face_size(f); ++i) {
+        const Vec3 e = mm.positions[mm.face_vertex(f, (i + 1) % mm.face_size(f))] - mm.positions[mm.face_vertex(f, i)];
+        if (std::abs(e.normalized().dot(gg.row_direction[f])) > 0.5) continue;  // along the row
+        lo = std::min(lo, e.norm());
+        hi = std::max(hi, e.norm());
+      }
+    return hi / lo;
+  };
+  const double spread_regular = across_spread(m, g);
+  Mesh ma;
+  ChartGrid ga;
+  REQUIRE(chart_grid(*s, cell, ma, &ga).ok());
+  REQUIRE(validate(ma).ok());
+  REQUIRE(build_adjacency(ma, adj).ok());
+  const Topology ta = compute_topology(ma, adj);
+  CHECK(ta.components == 1);
+  CHECK(ta.boundary_loops == 1);
+  CHECK(ta.genus == 0);
+  int pentagons = 0, wrong = 0;
+  for (Index f = 0; f < ma.num_faces(); ++f) {
+    pentagons += ma.face_size(f) == 5;
+    CHECK((ma.face_size(f) == 4 || ma.face_size(f) == 5));
+    if (ma.face_area_vector(f).dot(s->closest_point(ma.face_centroid(f)).normal) <= 0) ++wrong;
+  }
+  CHECK(wrong == 0);
+  CHECK(pentagons > 0);
+  CHECK(Index(ga.row_direction.size()) == ma.num_faces());
+  const double spread_adaptive = across_spread(ma, ga);
+  CAPTURE(spread_regular);
+  CAPTURE(spread_adaptive);
+  CHECK(spread_adaptive < 0.8 * spread_regular);
+  {
+    SkeletonParams sp;
+    sp.strategy = SkeletonStrategy::aligned;
+    sp.face_directions = ga.row_direction;
+    sp.start_facet = ga.corner_face;
+    Path p;
+    REQUIRE(coverage_skeleton(ma, sp, p).ok());
+    CHECK(nuctest::check_skeleton(ma, p) == "");
+  }
   // a trimmed chart: only cells inside, still a manifold disk
   const BSplineSurface disc = trimmed_disc_patch();
   REQUIRE(chart_grid(disc, 0.07, m, &g).ok());
@@ -777,7 +822,7 @@ TEST_CASE("plan_path: strategy aligned on a charted surface walks a chart grid")
   REQUIRE(plan_path(saddle, pp, a).ok());
   CHECK(a.source == MeshSource::chart_grid);
   CHECK(std::string(mesh_source_name(a.source)) == "chart-grid");
-  for (Index f = 0; f < a.mesh.num_faces(); ++f) CHECK(a.mesh.face_size(f) == 4);
+  for (Index f = 0; f < a.mesh.num_faces(); ++f) CHECK((a.mesh.face_size(f) == 4 || a.mesh.face_size(f) == 5));
   CHECK(nuctest::check_skeleton(a.mesh, a.skeleton) == "");
   CHECK(a.eval.cost < a.skeleton_eval.cost);
   REQUIRE(plan_path(saddle, pp, b).ok());
