@@ -565,6 +565,7 @@ void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
   op.progress_every = size_t(p.progress_every);
   op.even_samples = p.even_samples != 0;
   op.round_corners = p.round_corners;
+  op.turn_penalty = p.turn_penalty;
 }
 
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
@@ -1100,6 +1101,7 @@ void nuc_optimise_params_default(nuc_optimise_params* p) {
   p->progress_every = d.progress_every;
   p->even_samples = d.even_samples;
   p->round_corners = d.round_corners;
+  p->turn_penalty = d.turn_penalty;
 }
 
 nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise_params* params, nuc_path* out,
@@ -1163,6 +1165,10 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->resolution_rel_step = d.resolution.rel_step;
   p->resolution_trial_fraction = d.resolution.trial_fraction;
   p->surface_mesh_rel = d.surface_mesh_rel;
+  p->aligned_grid = d.aligned_grid ? 1 : 0;
+  p->aligned_turn_penalty = d.aligned_turn_penalty;
+  p->aligned_resample_every = d.aligned_resample_every;
+  p->grid_adaptive_rows = d.grid_adaptive_rows ? 1 : 0;
 }
 
 
@@ -1198,6 +1204,10 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.resolution.samples = size_t(p.resolution_samples);
     pp.resolution.rel_step = p.resolution_rel_step;
     pp.resolution.trial_fraction = p.resolution_trial_fraction;
+    pp.aligned_grid = p.aligned_grid != 0;
+    pp.aligned_turn_penalty = p.aligned_turn_penalty;
+    pp.aligned_resample_every = size_t(p.aligned_resample_every);
+    pp.grid_adaptive_rows = p.grid_adaptive_rows != 0;
     pp.surface_mesh_rel = p.surface_mesh_rel;
     if (p.optimise) {
       nuc_optimise_params op;
@@ -1236,6 +1246,7 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     r.time_subdivide = pr.timings.subdivide; r.time_skeleton = pr.timings.skeleton;
     r.time_optimise = pr.timings.optimise; r.time_evaluate = pr.timings.evaluate; r.time_total = pr.timings.total;
     r.optimise_seed = pr.optimise_seed; r.eval_seed = pr.eval_seed;
+    r.mesh_source = int32_t(pr.source);
     write_result(result, r, out->last_error, "nuc_plan_result");
     if (out_skeleton) { out_skeleton->path = std::move(pr.skeleton); out_skeleton->last_error.clear(); }
     if (out_mesh) { out_mesh->mesh = std::move(pr.mesh); out_mesh->last_error.clear(); }

@@ -472,6 +472,7 @@ typedef struct nuc_optimise_params {
   void* progress_user;
   double smooth_fraction;           /* proposals moving a waypoint towards its neighbours' midpoint: 0.15 */
   int32_t round_corners;            /* rounds of corner cutting after the last proposal (0..4): 2 */
+  double turn_penalty;              /* Cost per radian of turning in the objective: 0 (coverage only) */
 } nuc_optimise_params;
 typedef struct nuc_optimise_report {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -506,6 +507,13 @@ typedef struct nuc_plan_params {
   const nuc_remesh_params* remesh;     /* NULL = defaults; for mesh surfaces; L is the plan's */
   nuc_progress_fn progress;        /* stages "resolution", "remesh", "skeleton", "optimise", "evaluate" */
   void* progress_user;
+  /* strategy aligned on a charted surface (saddles, wok, B-splines): the mesh is a chart
+   * grid of quads in rows (1), the optimiser's turn_penalty and resample_every replaced by
+   * the next two; 0 = the remeshed surface and the optimise params as given */
+  int32_t aligned_grid;            /* 1 */
+  double aligned_turn_penalty;     /* 1e-3 */
+  uint64_t aligned_resample_every; /* 2000 */
+  int32_t grid_adaptive_rows;      /* rows per column from the column's own width: 1 */
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -520,6 +528,7 @@ typedef struct nuc_plan_result {
   double optimise_cost_before, optimise_cost_after;
   double time_resolution, time_remesh, time_subdivide, time_skeleton, time_optimise, time_evaluate, time_total; /* s */
   uint64_t optimise_seed, eval_seed;
+  int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid */
 } nuc_plan_result;
 NUC_API void nuc_plan_params_default(nuc_plan_params* params);
 /** Plans a coverage path on `surface`: out_path gets the optimised path; `result` (may be

@@ -1409,6 +1409,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (!(rp.trial_fraction >= 0 && rp.trial_fraction <= 1))
     return error(Code::invalid_argument, "plan: resolution trial_fraction must lie in [0, 1]");
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
+  if (!(prm.aligned_turn_penalty >= 0) || !std::isfinite(prm.aligned_turn_penalty))
+    return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
   if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
   const double r = tool.radius;
   {

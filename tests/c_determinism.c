@@ -153,6 +153,14 @@ int main(int argc, char** argv) {
         printf("plan: U %a C %a O %a cost %a T %a accepted %lu\n", pr.uncovered, pr.covered_once, pr.overlapped, pr.cost,
                pr.turning, (unsigned long)pr.optimise_accepted);
       }
+      /* strategy aligned: the chart grid (adaptive rows) and the turn penalty */
+      pp.strategy = NUC_STRATEGY_ALIGNED;
+      nuc_surface_set_builtin(s, "saddle-steep");
+      if (check("plan aligned", nuc_plan(s, &pp, path, &pr, NULL, NULL), nuc_path_last_error(path))) {
+        report_path("plan aligned", path);
+        printf("plan aligned: mesh %d faces %d cost %a T %a accepted %lu\n", pr.mesh_source, pr.mesh_faces, pr.cost,
+               pr.turning, (unsigned long)pr.optimise_accepted);
+      }
     }
     nuc_surface_destroy(s);
   }

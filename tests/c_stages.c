@@ -484,6 +484,28 @@ static void test_plan(void) {
   for (i = 0; i < n1 / 6; ++i) CHECK(on_saddle(5, 0.15, w1 + 6 * i, 1e-9));
   free(w1);
   free(w2);
+  CHECK(r.mesh_source == 0); /* remeshed */
+  /* strategy aligned on a charted surface: a chart grid of quads (pentagons where the row
+   * count changes), so 4 or 5 sub-facets a face; the turn penalty in the optimiser */
+  pp.strategy = NUC_STRATEGY_ALIGNED;
+  CHECK(nuc_plan(s, &pp, again, &r, skeleton, mesh) == NUC_OK);
+  CHECK(r.mesh_source == 2);
+  CHECK(nuc_path_waypoint_count(skeleton) >= 4 * nuc_mesh_face_count(mesh) &&
+        nuc_path_waypoint_count(skeleton) <= 5 * nuc_mesh_face_count(mesh));
+  CHECK(r.cost < r.skeleton_cost);
+  pp.aligned_grid = 0;
+  CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
+  CHECK(r.mesh_source == 0);
+  pp.aligned_grid = 1;
+  pp.aligned_turn_penalty = -1;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strstr(nuc_path_last_error(again), "aligned_turn_penalty") != NULL);
+  pp.aligned_turn_penalty = 1e-3;
+  op.turn_penalty = -1;
+  pp.strategy = NUC_STRATEGY_PAPER;
+  CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strstr(nuc_path_last_error(again), "turn_penalty") != NULL);
+  op.turn_penalty = 0;
   /* cancel, bad parameters */
   pp.progress = cancel_at_optimise;
   CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_CANCELLED);

@@ -964,7 +964,8 @@ if _has("nuc_optimise"):
                     ("section_max", _i32), ("over_penalty", _i32), ("along_fraction", _dbl),
                     ("targeted_fraction", _dbl), ("smooth_ties", _i32), ("fold_angle_deg", _dbl),
                     ("progress_every", ctypes.c_uint64), ("even_samples", _i32), ("progress", _PROGRESS),
-                    ("progress_user", _vp), ("smooth_fraction", _dbl), ("round_corners", _i32)]
+                    ("progress_user", _vp), ("smooth_fraction", _dbl), ("round_corners", _i32),
+                    ("turn_penalty", _dbl)]
 
     class _OptimiseReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),
@@ -1012,7 +1013,9 @@ if _has("nuc_plan"):
                     ("resolution_samples", ctypes.c_uint64), ("resolution_rel_step", _dbl),
                     ("resolution_trial_fraction", _dbl), ("surface_mesh_rel", _dbl),
                     ("optimise", _P(_OptimiseParams)), ("remesh", _P(_RemeshParams)),
-                    ("progress", _PROGRESS), ("progress_user", _vp)]
+                    ("progress", _PROGRESS), ("progress_user", _vp), ("aligned_grid", _i32),
+                    ("aligned_turn_penalty", _dbl), ("aligned_resample_every", ctypes.c_uint64),
+                    ("grid_adaptive_rows", _i32)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1025,7 +1028,7 @@ if _has("nuc_plan"):
                     ("optimise_cost_after", _dbl), ("time_resolution", _dbl), ("time_remesh", _dbl),
                     ("time_subdivide", _dbl), ("time_skeleton", _dbl), ("time_optimise", _dbl),
                     ("time_evaluate", _dbl), ("time_total", _dbl), ("optimise_seed", ctypes.c_uint64),
-                    ("eval_seed", ctypes.c_uint64)]
+                    ("eval_seed", ctypes.c_uint64), ("mesh_source", _i32)]
 
     _fn("nuc_plan_params_default", None, _P(_PlanParams))
     _fn("nuc_plan", _c_int, _SURF, _P(_PlanParams), _PATH, _P(_PlanResult), _PATH, _MESH)
@@ -1039,7 +1042,9 @@ if _has("nuc_plan"):
         turning, skeleton_* figures, timings, seeds), `skeleton` (Path) and `mesh` (Mesh).
         optimise: a dict of optimiser options (iterations, samples, ...). Other options:
         eval_samples, resolution_min_rel, resolution_max_rel, resolution_bisection_steps,
-        resolution_finer, resolution_samples, resolution_rel_step, resolution_trial_fraction.
+        resolution_finer, resolution_samples, resolution_rel_step, resolution_trial_fraction,
+        aligned_grid, aligned_turn_penalty, aligned_resample_every, grid_adaptive_rows
+        (strategy "aligned" on a charted surface walks a chart grid: result["mesh_source"] 2).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""
         if strategy not in _STRATEGIES:
             raise InvalidArgument(1, "unknown strategy %r" % (strategy,))

@@ -256,6 +256,19 @@ class PlanTests(unittest.TestCase):
         with self.assertRaises(TypeError):
             nuc.plan(s, optimise={"no_such": 1})
 
+    def test_plan_aligned_chart_grid(self):
+        s = nuc.Surface.builtin("saddle-middle")
+        opt = {"iterations": 4000, "samples": 2000}
+        p = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt, strategy="aligned")
+        self.assertEqual(p.result["mesh_source"], 2)
+        self.assertGreaterEqual(len(p.skeleton), 4 * p.mesh.face_count)
+        self.assertLessEqual(len(p.skeleton), 5 * p.mesh.face_count)
+        self.assertLess(p.result["cost"], p.result["skeleton_cost"])
+        q = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt, strategy="aligned", aligned_grid=0)
+        self.assertEqual(q.result["mesh_source"], 0)
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.plan(s, edge_length=0.09, optimise=dict(opt, turn_penalty=-1.0))
+
     def test_aligned_skeleton(self):
         m = nuc.Surface.builtin("saddle-flat").tessellate(0.05)
         p = m.skeleton(strategy="aligned", direction=(0, 1, 0))
