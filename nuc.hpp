@@ -1915,16 +1915,20 @@ struct PlanParams {
   /// Remeshing edge length L in metres (mesh units); 0 = automatic (see ResolutionParams).
   double edge_length = 0;
   ResolutionParams resolution;
-  /// The skeleton's strategy. `paper` (the default) gives both the lower Cost and the lower
-  /// T after optimisation on every benchmark surface (bench/table2): `aligned`'s long
-  /// straight runs meet the boundary at awkward angles and leave more to the optimiser.
+  /// The skeleton's strategy. `paper` (the default) gives the lowest Cost after optimisation
+  /// on every benchmark surface (bench/table2). `aligned` on a charted surface walks a chart
+  /// grid (see aligned_grid) and turns far less: T 0.56 / 0.85 / 0.46x of `paper` on the
+  /// flat / middle / steep saddle at Cost 0.8 / 1.7 / 1.3x (N = 10k). On a mesh surface
+  /// (no chart) its runs along a fixed direction turn more than `paper`.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
-  /// Strategy `aligned` on a charted surface (not a MeshSurface): the mesh is chart_grid()
-  /// at L (MeshSource::chart_grid, whatever `source` says), its rows the runs and its
-  /// corner cell the root, so the path is a boustrophedon of half-cell spacing that the
-  /// optimiser then adapts. false (or a surface without a chart): the mesh from `source`
-  /// and runs along `direction`.
+  /// Strategy `aligned`: the mesh is chart_grid() at L (MeshSource::chart_grid, whatever
+  /// `source` says), its rows the runs and its corner cell the root, so the path is a
+  /// boustrophedon of half-cell spacing that the optimiser then adapts. The chart is the
+  /// surface's own or, for a surface without one (a mesh patch), a trimmed B-spline fitted
+  /// to it (fit_bspline(), disk-like patches; the waypoints still go on the surface
+  /// itself). false, or a surface that has no chart and cannot be fitted (closed, genus >
+  /// 0): the mesh from `source` and runs along `direction`.
   bool aligned_grid = true;
   /// On that chart-grid route these replace optimise.turn_penalty and
   /// optimise.resample_every: a boustrophedon keeps its low turning only if the optimiser
@@ -11401,6 +11405,18 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   const Mesh* mesh_surface = surface.as_mesh();  // the surface is a mesh: remesh that
 
   // mesh at edge L (timed as remeshing)
+  // the chart a chart grid is laid out in: the surface's own, or for a surface without one
+  // (a mesh patch) a trimmed B-spline fitted to it (disk-like patches; else no grid)
+  const bool wants_grid = (prm.strategy == SkeletonStrategy::aligned && prm.aligned_grid) ||
+                          prm.source == MeshSource::chart_grid;
+  const Surface* chart = surface.has_chart() ? &surface : nullptr;
+  BSplineSurface fitted;
+  if (wants_grid && !chart) {
+    const auto t = std::chrono::steady_clock::now();
+    Mesh tess;
+    if (surface.tessellate(r / 2, tess) && fit_bspline(tess, FitParams(), fitted)) chart = &fitted;
+    res.timings.remesh += detail::seconds_since(t);
+  }
   ChartGrid grid;  // of the last chart_grid mesh made (its row directions and corner)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
@@ -11409,7 +11425,10 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     rm.target_edge_length = L;
     grid = ChartGrid();
     if (src == MeshSource::chart_grid) {
-      st = chart_grid(surface, L, m, &grid, prm.grid_adaptive_rows);
+      st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
+                 : error(Code::invalid_argument, "plan: surface '" + surface.name() +
+                                                     "' has no (u, v) chart for a chart grid, and no B-spline could be "
+                                                     "fitted to it (not a disk-like patch)");
     } else if (mesh_surface) {
       st = remesh(*mesh_surface, rm, m);
     } else if (src == MeshSource::remesh) {
@@ -11422,7 +11441,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.remesh += detail::seconds_since(t);
     return st;
   };
-  const bool use_grid = prm.strategy == SkeletonStrategy::aligned && prm.aligned_grid && !mesh_surface && surface.has_chart();
+  const bool use_grid = prm.strategy == SkeletonStrategy::aligned && prm.aligned_grid && chart;
   const MeshSource fixed_source =
       use_grid ? MeshSource::chart_grid : (mesh_surface && prm.source != MeshSource::chart_grid ? MeshSource::remesh : prm.source);
   MeshSource source = fixed_source;
@@ -11441,10 +11460,15 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   };
   OptimiseParams op = prm.optimise;
   op.seed = res.optimise_seed;
-  if (use_grid) {
-    op.turn_penalty = prm.aligned_turn_penalty;
-    op.resample_every = prm.aligned_resample_every;
-  }
+  // the optimiser's parameters for a mesh of source `src` (the aligned grid route pays for turns)
+  auto optimise_params_for = [&](MeshSource src) {
+    OptimiseParams o = op;
+    if (use_grid && src == MeshSource::chart_grid) {
+      o.turn_penalty = prm.aligned_turn_penalty;
+      o.resample_every = prm.aligned_resample_every;
+    }
+    return o;
+  };
 
   double L = prm.edge_length;
   Mesh mesh;
@@ -11479,6 +11503,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     std::vector<MeshSource> sources{fixed_source};
     if (!mesh_surface && !use_grid && prm.search_both_sources && prm.source != MeshSource::chart_grid)
       sources = {MeshSource::remesh, MeshSource::tessellate};
+    // a grid in a fitted chart can be poor (a small or strongly curved patch, whose trim
+    // cuts the cells): the remeshed surface competes
+    if (use_grid && chart == &fitted && prm.search_both_sources) sources = {MeshSource::chart_grid, MeshSource::remesh};
     std::vector<ResolutionTrial> cands;
     for (size_t si = 0; si < sources.size(); ++si) {
       const MeshSource src = sources[si];
@@ -11532,7 +11559,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
         Path p, o;
         if (Status st = make_skeleton(m, p, nullptr); !st) return st;
-        OptimiseParams top = op;
+        OptimiseParams top = optimise_params_for(t.source);
         top.iterations = auto_budget ? 0 : trial_budget;
         top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
         top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
@@ -11571,7 +11598,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) return st;
   // optimisation (continuing from the winning trial, if any, with the rest of the budget)
   {
-    OptimiseParams fop = op;
+    OptimiseParams fop = optimise_params_for(source);
     if (prm.optimise.iterations > 0) {
       fop.iterations = prm.optimise.iterations > used_iterations ? prm.optimise.iterations - used_iterations : 0;
       if (fop.iterations == 0) fop.iterations = 1;  // 0 would mean automatic

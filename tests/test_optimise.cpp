@@ -827,19 +827,29 @@ TEST_CASE("plan_path: strategy aligned on a charted surface walks a chart grid")
   CHECK(a.eval.cost < a.skeleton_eval.cost);
   REQUIRE(plan_path(saddle, pp, b).ok());
   CHECK(same_path(a.path, b.path));
-  // off: the mesh from `source` (remesh); on a mesh surface there is no chart to grid
+  // off: the mesh from `source` (remesh)
   pp.aligned_grid = false;
   REQUIRE(plan_path(saddle, pp, b).ok());
   CHECK(b.source == MeshSource::remesh);
   CHECK(b.mesh.face_size(0) == 3);
   pp.aligned_grid = true;
+  // a mesh patch has no chart: the grid is laid out in a B-spline fitted to it, the
+  // waypoints on the mesh itself
   const auto flat = flat_square(0.16);
   REQUIRE(plan_path(*flat, pp, b).ok());
+  CHECK(b.source == MeshSource::chart_grid);
+  for (Index f = 0; f < b.mesh.num_faces(); ++f) CHECK((b.mesh.face_size(f) == 4 || b.mesh.face_size(f) == 5));
+  for (const Waypoint& w : b.skeleton.waypoints) CHECK(std::abs(w.position.z()) < 1e-12);
+  CHECK(nuctest::check_skeleton(b.mesh, b.skeleton) == "");
+  // a closed mesh cannot be fitted: back to the remeshed surface
+  std::unique_ptr<MeshSurface> ball;
+  REQUIRE(MeshSurface::create(nuctest::sphere(12, 8, 0.05), ball, "ball").ok());
+  REQUIRE(plan_path(*ball, pp, b).ok());
   CHECK(b.source == MeshSource::remesh);
   // asking for a chart grid where there is no chart is an error that says so
   pp.source = MeshSource::chart_grid;
   pp.strategy = SkeletonStrategy::paper;
-  const Status st = plan_path(*flat, pp, b);
+  const Status st = plan_path(*ball, pp, b);
   CHECK(st.code == Code::invalid_argument);
   CHECK(st.message.find("chart") != std::string::npos);
 }
