@@ -489,6 +489,8 @@ struct RemeshParams {
   int iterations = 10;
   /// Interior edges whose dihedral angle (between face normals) exceeds this are kept as
   /// feature polylines, in degrees; 0 disables feature detection (boundaries are always kept).
+  /// A chain of such edges touching no other polyline at either end and shorter than 0.8·L
+  /// is not kept (no edge in the length band fits on it: a noise crease at this L).
   double feature_angle_deg = 60;
   /// A vertex of a feature or boundary polyline where the polyline turns by more than
   /// this (degrees, in (0, 180]) is a corner and stays put, like vertices where != 2
@@ -522,10 +524,15 @@ struct RemeshReport {
 /// Explicit isotropic remeshing (Botsch & Kobbelt 2004): per iteration, split edges longer
 /// than 4/3·L, collapse edges shorter than 4/5·L, flip edges towards valence 6 (4 on
 /// boundaries), relax vertices tangentially (area-weighted centroid of their faces) and
-/// project them back onto the input; after the last iteration, a clean-up works on the few
-/// triangles left with angles below 35 degrees: it collapses their short edges, flips them
-/// and moves their vertices (polyline vertices along their lines) where that raises the
-/// smallest angle and changes the shape by at most 0.05 L. Features (see RemeshParams) and boundaries are kept
+/// project them back onto the input. After the last iteration, input vertices inside their
+/// patch that the output misses by more than 0.5 L (tips and soft creases cut off by
+/// chords) get an output vertex of their own, which stays put from then on (an edge split
+/// or a move of a free vertex, whichever leaves the larger smallest angle there, at least
+/// 25 degrees; no face turns by 80 degrees or more); then a clean-up works on the few triangles left
+/// with angles below 35 degrees: it collapses their short edges, flips them and moves
+/// their vertices (polyline vertices along their lines) where that raises the smallest
+/// angle and changes the shape by at most 0.05 L (flips of bent pairs: 0.08 L).
+/// Features (see RemeshParams) and boundaries are kept
 /// as polylines: their vertices move only along the input polylines (by arc length) and
 /// their corners never move. Components, boundary loops and genus are preserved.
 /// The input may hold polygons (fan-triangulated first); the output holds triangles.
@@ -4100,7 +4107,8 @@ namespace detail {
 // counter-clockwise sweep h -> opp(prev(h)) from vout visits its whole fan.
 class Remesher {
  public:
-  enum : uint8_t { kCorner = 1, kFeature = 2, kBoundary = 4, kDead = 8 };
+  // kPinned: a vertex the final passes put on an input vertex; it neither moves nor goes
+  enum : uint8_t { kCorner = 1, kFeature = 2, kBoundary = 4, kDead = 8, kPinned = 16 };
 
   // evolving mesh, per vertex
   std::vector<Vec3> P;
@@ -4276,7 +4284,7 @@ class Remesher {
 
   // Feature edges, polylines, corners, patches and search trees over the input, which is
   // still the current mesh at this point.
-  void setup_features(double feature_angle_deg, double corner_angle_deg, RemeshReport& rep) {
+  void setup_features(double feature_angle_deg, double corner_angle_deg, double min_fragment, RemeshReport& rep) {
     const Index nv = Index(P.size()), nf = num_faces();
     const double pi = 3.14159265358979323846;
     const double cos_feat = feature_angle_deg > 0 ? std::cos(feature_angle_deg * pi / 180) : -2.0;
@@ -4304,6 +4312,44 @@ class Remesher {
       is_feat[h] = 1;
       if (o != kNone) is_feat[o] = 1;
       seg_h.push_back(h);
+    }
+    // A feature chain with two free ends (no other polyline or boundary at either end) shorter
+    // than min_fragment is not kept: it cannot hold an edge in the length band, and its fixed
+    // ends would force short edges (noise creases of a coarse input)
+    if (min_fragment > 0 && !seg_h.empty()) {
+      std::vector<Index> deg(size_t(nv), 0), first(size_t(nv), kNone), second(size_t(nv), kNone);
+      for (Index s = 0; s < Index(seg_h.size()); ++s)
+        for (Index v : {corner[seg_h[s]], to(seg_h[s])}) {
+          (first[v] == kNone ? first[v] : second[v]) = s;
+          ++deg[v];
+        }
+      std::vector<char> drop(seg_h.size(), 0);
+      std::vector<Index> chain;
+      for (Index v0 = 0; v0 < nv; ++v0) {
+        if (deg[v0] != 1) continue;
+        chain.clear();
+        Index v = v0, s = first[v0];
+        double len = 0;
+        bool boundary = false;
+        for (;;) {
+          chain.push_back(s);
+          if (opp[seg_h[s]] == kNone) boundary = true;
+          const Index w = corner[seg_h[s]] == v ? to(seg_h[s]) : corner[seg_h[s]];
+          len += (P[w] - P[v]).norm();
+          v = w;
+          if (deg[v] != 2 || len >= min_fragment) break;
+          s = first[v] == s ? second[v] : first[v];
+        }
+        if (deg[v] == 1 && v0 < v && !boundary && len < min_fragment)
+          for (Index c : chain) drop[c] = 1;
+      }
+      Index kept = 0;
+      for (Index s = 0; s < Index(seg_h.size()); ++s) {
+        const Index h = seg_h[s];
+        if (drop[s]) { is_feat[h] = 0; is_feat[opp[h]] = 0; --rep.feature_edges; continue; }
+        seg_h[kept++] = h;
+      }
+      seg_h.resize(size_t(kept));
     }
     const Index ns = Index(seg_h.size());
     // vertex -> incident segments (compressed rows)
@@ -4647,7 +4693,8 @@ class Remesher {
   bool collapse_ok(Index h, bool rm_src, const Vec3& pnew, bool move_v1) {
     const Index v0 = rm_src ? corner[h] : to(h), v1 = rm_src ? to(h) : corner[h];
     const uint8_t f0 = vflag[v0];
-    if (f0 & kCorner) return false;
+    if (f0 & (kCorner | kPinned)) return false;
+    if (move_v1 && (vflag[v1] & kPinned)) return false;
     if ((f0 & kFeature) && hline[h] == kNone) return false;   // a feature vertex slides along its line only
     // On a polyline the count decides: collapse only if the chain's uniform spacing gets
     // closer to L (relaxation then resamples the chain evenly). A lone length test would
@@ -4932,7 +4979,7 @@ class Remesher {
       if ((P[a] - P[b]).squaredNorm() >= low2) continue;
       const uint8_t fa = vflag[a], fb = vflag[b];
       // two free vertices meet at the midpoint; otherwise a constrained one stays put
-      const bool free_a = !(fa & (kFeature | kCorner)), free_b = !(fb & (kFeature | kCorner));
+      const bool free_a = !(fa & (kFeature | kCorner | kPinned)), free_b = !(fb & (kFeature | kCorner | kPinned));
       // of two free vertices, a clearly more curved one (a tip, a ridge) stays put: a
       // midpoint there would shave the shape; otherwise they meet at the midpoint
       int keep = 0;  // +1: keep a, -1: keep b
@@ -5059,7 +5106,7 @@ class Remesher {
     resample_lines();
     for (Index v = 0; v < nv; ++v) {
       const uint8_t fl = vflag[v];
-      if (fl & (kDead | kCorner | kFeature)) continue;
+      if (fl & (kDead | kCorner | kFeature | kPinned)) continue;
       if (!(acc_w[v] > 0)) continue;
       const Vec3 old = P[v];
       const Vec3 u = acc_c[v] / acc_w[v] - old;
@@ -5089,6 +5136,7 @@ class Remesher {
     const double s_thr = std::pow(std::sin(kCleanAngle), 2);
     const double cos_flat2 = std::pow(std::cos(kCleanFlatAngle), 2);
     const double s_vbad = std::pow(std::sin(kBadAngle), 2);
+    const double s_vbad2 = std::pow(std::sin(25 * 3.14159265358979323846 / 180), 2);
     for (int round = 0; round < rounds; ++round) {
       const Index nf = num_faces();
       fq_.resize(size_t(nf));
@@ -5135,15 +5183,16 @@ class Remesher {
                                           (closest_point_on_triangle(m_old, pd, pb, pc) - m_old).squaredNorm());
             const double e_new = std::min((closest_point_on_triangle(m_new, pa, pb, pc) - m_new).squaredNorm(),
                                           (closest_point_on_triangle(m_new, pb, pa, pd) - m_new).squaredNorm());
-            if (!(std::max(e_old, e_new) <= kCleanCollapseDist * kCleanCollapseDist * L * L)) continue;
+            if (!(std::max(e_old, e_new) <= kCleanFlipDist * kCleanFlipDist * L * L)) continue;
           }
-          // valences must not get worse, unless the pair is very bad
+          // valences must not get worse, unless the pair is very bad (below 20 degrees),
+          // or below 25 degrees and the flip lifts it to 30 or more (sin^2 30 = 1/4)
           auto dev = [&](Index v, int change) { return std::abs(int(val[v]) + change - (is_bnd(v) ? 4 : 6)); };
           const int before = dev(va, 0) + dev(vb, 0) + dev(vc, 0) + dev(vd, 0);
           const int after = dev(va, -1) + dev(vb, -1) + dev(vc, 1) + dev(vd, 1);
-          if (after > before && !(q_old < s_vbad)) continue;
           double q_new = 0;
           if (!flip_ok(h, q_new) || !(q_new > 1.2 * q_old)) continue;
+          if (after > before && !(q_old < s_vbad) && !(q_old < s_vbad2 && q_new >= 0.25)) continue;
           flip(h);
           fq_[h / 3] = min_sin2(P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]);
           fq_[o / 3] = min_sin2(P[corner[o]], P[corner[nxt(o)]], P[corner[prv(o)]]);
@@ -5154,7 +5203,7 @@ class Remesher {
       for (Index f : bad_)
         for (int k = 0; k < 3; ++k) {
           const Index v = corner[3 * f + k];
-          if (v == kNone || stamp[v] == stamp_id || (vflag[v] & (kDead | kCorner))) continue;
+          if (v == kNone || stamp[v] == stamp_id || (vflag[v] & (kDead | kCorner | kPinned))) continue;
           stamp[v] = stamp_id;
           if (vflag[v] & kFeature) improve_line_vertex(v);
           else improve_vertex(v);
@@ -5162,6 +5211,143 @@ class Remesher {
     }
     compact();
   }
+  // Before the clean-up: where the input bends sharply at the scale of L (a tip, a crease
+  // below the feature angle, a thin part), the chords of the output cut its vertices off,
+  // often by most of L: the largest input-to-output distances. Every input vertex inside
+  // its patch that the output misses by more than kFarCut L gets an output vertex of its
+  // own (kPinned: the clean-up neither moves nor removes it), farthest first: an edge of
+  // the nearest output face is split with the new vertex on it, or a free vertex of that
+  // face moves onto it (if its edges stay in the length band and the surface it leaves
+  // stays within L/4 of its fan), whichever leaves the larger smallest angle, at least
+  // kFarAngle (25 degrees: the clean-up that follows lifts them). No face turns by 80
+  // degrees or more (more than the 60 allowed elsewhere: the new vertex lies on the
+  // input, so a steep turn follows the real shape).
+  void far_pass() {
+    const Index nvi = Index(in_pts.size()), nti = Index(in_corner.size() / 3);
+    const double s_min = std::pow(std::sin(kFarAngle), 2);
+    const double cut2 = kFarCut * kFarCut * L * L;
+    // an output vertex near every input triangle: a breadth-first sweep over each patch
+    // from the input triangles under the output vertices (no spatial search needed)
+    owner_.assign(size_t(nti), kNone);
+    queue_.clear();
+    for (Index f = 0; f < num_faces(); ++f) {
+      if (face_dead(f)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const Index v = corner[3 * f + k];
+        const Index t = (vflag[v] & kFeature) ? input_triangle_at(v, fpatch[f]) : vhint[v];
+        if (t != kNone && owner_[t] == kNone) { owner_[t] = v; queue_.push_back(t); }
+      }
+    }
+    for (size_t qi = 0; qi < queue_.size(); ++qi) {
+      const Index t = queue_[qi];
+      for (int k = 0; k < 3; ++k) {
+        const Index u = in_nb[3 * t + k];
+        if (u != kNone && owner_[u] == kNone) { owner_[u] = owner_[t]; queue_.push_back(u); }
+      }
+    }
+    // the nearest face to x among the fans of v and of its neighbours (within about 2 L);
+    // with `quick`, stops as soon as one is within cut
+    auto nearest_face = [&](const Vec3& x, Index v, bool quick, double& d2best) {
+      Index fbest = kNone;
+      d2best = std::numeric_limits<double>::infinity();
+      auto fan = [&](Index w) {
+        for_outgoing(w, [&](Index h) {
+          const Index f = h / 3;
+          const double d2 = (closest_point_on_triangle(x, P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]) - x).squaredNorm();
+          if (d2 < d2best || (d2 == d2best && f < fbest)) { d2best = d2; fbest = f; }
+        });
+      };
+      fan(v);
+      if (quick && d2best <= cut2) return fbest;
+      for_neighbours(v, [&](Index w) { if (!(quick && d2best <= cut2)) fan(w); });
+      return fbest;
+    };
+    far_.clear();
+    for (Index iv = 0; iv < nvi; ++iv) {
+      if (in_vstart[iv] == in_vstart[iv + 1]) continue;
+      bool inner = true;
+      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && inner; ++i)
+        if (in_nb[in_vtris[i]] == kNone) inner = false;
+      if (!inner) continue;
+      // the nearest of the output vertices owning the triangles around iv
+      Index v = kNone;
+      double dv = std::numeric_limits<double>::infinity();
+      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1]; ++i) {
+        const Index w = owner_[in_vtris[i] / 3];
+        if (w == kNone || w == v) continue;
+        const double d2 = (P[w] - in_pts[iv]).squaredNorm();
+        if (d2 < dv) { dv = d2; v = w; }
+      }
+      if (v == kNone || dv <= cut2) continue;
+      double d2 = 0;
+      nearest_face(in_pts[iv], v, true, d2);
+      if (d2 > cut2) far_.push_back({d2, iv, v});
+    }
+    std::sort(far_.begin(), far_.end(), [](const Far& a, const Far& b) {
+      return a.d2 > b.d2 || (a.d2 == b.d2 && a.iv < b.iv);
+    });
+    for (const Far& cand : far_) {
+      const Index iv = cand.iv;
+      const Vec3& x = in_pts[iv];
+      double d2best = 0;
+      // earlier insertions may have come near
+      const Index fbest = nearest_face(x, cand.v, false, d2best);
+      if (fbest == kNone || !(d2best > cut2)) continue;
+      Index t0 = kNone;
+      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && t0 == kNone; ++i)
+        if (tri_patch[in_vtris[i] / 3] == fpatch[fbest]) t0 = in_vtris[i] / 3;
+      if (t0 == kNone) continue;
+      Index hbest = kNone;
+      double qbest = s_min;
+      for (int k = 0; k < 3; ++k) {
+        const Index h = 3 * fbest + k, o = opp[h];
+        if (o == kNone || hline[h] != kNone) continue;
+        const Index a = corner[h], b = to(h), c = corner[prv(h)], d = corner[prv(o)];
+        const Vec3 n0 = (P[b] - P[a]).cross(P[c] - P[a]), n1 = (P[a] - P[b]).cross(P[d] - P[b]);
+        const Vec3* tri[4][3] = {{&P[a], &x, &P[c]}, {&x, &P[b], &P[c]}, {&P[b], &x, &P[d]}, {&x, &P[a], &P[d]}};
+        double q = 1;
+        bool ok = true;
+        for (int i = 0; i < 4 && ok; ++i) {
+          const Vec3& n = i < 2 ? n0 : n1;
+          const Vec3 m = (*tri[i][1] - *tri[i][0]).cross(*tri[i][2] - *tri[i][0]);
+          const double dd = m.dot(n);
+          if (!(dd > 0) || dd * dd < kFarTurnCos2 * m.squaredNorm() * n.squaredNorm()) ok = false;
+          q = std::min(q, min_sin2(*tri[i][0], *tri[i][1], *tri[i][2]));
+        }
+        if (ok && q >= qbest) { qbest = q; hbest = h; }
+      }
+      // or a free vertex of the face moves onto x, if the surface it leaves stays near
+      // its new fan (within a quarter of L) and no edge of its fan leaves the length band
+      Index wbest = kNone;
+      for (int k = 0; k < 3; ++k) {
+        const Index w = corner[3 * fbest + k];
+        if (vflag[w] & (kFeature | kCorner | kBoundary | kPinned)) continue;
+        const double q = fan_quality(w, x);
+        if (!(q > qbest) || !fan_turns_less_than(w, x, kFarTurnCos2)) continue;
+        if (!(fan_distance2(w, P[w], x, kNone, kNone) <= 0.0625 * L * L)) continue;
+        if (fan_in_band(w, x) < fan_in_band(w, P[w])) continue;
+        qbest = q; wbest = w;
+      }
+      if (wbest != kNone) {
+        P[wbest] = x;
+        vhint[wbest] = t0;
+        vflag[wbest] |= kPinned;
+      } else if (hbest != kNone) {
+        split(hbest);
+        const Index m = Index(P.size()) - 1;
+        P[m] = x;
+        vhint[m] = t0;
+        vflag[m] |= kPinned;
+      }
+    }
+  }
+  std::vector<Index> owner_, queue_;
+  struct Far { double d2; Index iv, v; };  // squared distance, input vertex, output vertex near it
+  std::vector<Far> far_;
+  static constexpr double kFarCut = 0.5;  // fraction of L
+  static constexpr double kFarAngle = 25 * 3.14159265358979323846 / 180;
+  static constexpr double kFarTurnCos2 = 0.030153689607045786;  // cos^2 80 degrees
+
   // Squared distance from x to the nearest face of v's fan other than fl and fr, with v at q.
   double fan_distance2(Index v, const Vec3& x, const Vec3& q, Index fl, Index fr) const {
     double best = std::numeric_limits<double>::infinity();
@@ -5173,6 +5359,8 @@ class Remesher {
     return best;
   }
   static constexpr double kCleanCollapseDist = 0.05;  // fraction of L
+  // a clean-up flip of a bent pair may move the surface by this much (fraction of L)
+  static constexpr double kCleanFlipDist = 0.08;
   // Smallest min_sin2 over the faces of v's fan other than fl and fr, with v at q.
   double fan_quality_except(Index v, const Vec3& q, Index fl, Index fr) const {
     double worst = 1;
@@ -5194,7 +5382,7 @@ class Remesher {
     int n = 0;
     opts[n++] = {true, P[b], false, kNone};
     opts[n++] = {false, P[a], false, kNone};
-    if (!(vflag[a] & (kFeature | kCorner)) && !(vflag[b] & (kFeature | kCorner))) {
+    if (!(vflag[a] & (kFeature | kCorner | kPinned)) && !(vflag[b] & (kFeature | kCorner | kPinned))) {
       Index hint = vhint[b];
       Vec3 mid = 0.5 * (P[a] + P[b]);
       if (project) mid = project_walk(mid, hint);
@@ -5338,7 +5526,9 @@ class Remesher {
   static constexpr double kCleanFlatAngle = 10 * 3.14159265358979323846 / 180;
 
   // True if moving v to q turns none of its faces by 60 degrees or more.
-  bool fan_turns_less_than_60(Index v, const Vec3& q) const {
+  bool fan_turns_less_than_60(Index v, const Vec3& q) const { return fan_turns_less_than(v, q, 0.25); }
+  // The same for a turn whose squared cosine is cos2.
+  bool fan_turns_less_than(Index v, const Vec3& q, double cos2) const {
     const Vec3 p = P[v];
     bool ok = true;
     for_outgoing(v, [&](Index h) {
@@ -5346,7 +5536,7 @@ class Remesher {
       const Vec3& p2 = P[corner[prv(h)]];
       const Vec3 n0 = (p1 - p).cross(p2 - p), n1 = (p1 - q).cross(p2 - q);
       const double d = n0.dot(n1);
-      if (!(d > 0) || d * d < 0.25 * n0.squaredNorm() * n1.squaredNorm()) ok = false;
+      if (!(d > 0) || d * d < cos2 * n0.squaredNorm() * n1.squaredNorm()) ok = false;
     });
     return ok;
   }
@@ -5506,7 +5696,7 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
   if (!st) return st.code == Code::invalid_mesh ? invalid(st) : st;
   RemeshReport rep;
   rep.input_faces = r.num_faces();
-  r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, rep);
+  r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, 0.8 * L, rep);
   r.L = L;
   r.project = prm.project;
   r.high2 = (4.0 / 3.0 * L) * (4.0 / 3.0 * L);
@@ -5530,6 +5720,10 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
     ++rep.iterations;
   }
   if (prm.iterations > 0) {
+    if (prm.project) {
+      r.far_pass();
+      NUC_REMESH_CHECK(r, "far");
+    }
     r.cleanup_pass(3);
     NUC_REMESH_CHECK(r, "cleanup");
   }

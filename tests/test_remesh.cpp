@@ -292,6 +292,106 @@ TEST_CASE("remesh: the clean-up lifts small angles next to creases, with and wit
     }
 }
 
+TEST_CASE("remesh: the clean-up flips a pair below 25 degrees to 30 even against valence") {
+  // A faceted torus (24 x 8 quads) with features at 20 degrees: rings of polylines every
+  // 45 degrees round the tube, short runs (4 iterations). Polyline vertices keep odd
+  // valences here, and the clean-up refused flips that lifted pairs from 23-26 degrees to
+  // over 30 because they worsened a valence; runs ended at 23.3 degrees (L = 0.0533).
+  const Mesh in = nuctest::torus(24, 8);
+  for (int i = 0; i <= 9; ++i) {
+    RemeshParams p;
+    p.target_edge_length = 0.1 * (0.4 + i / 30.0);
+    p.feature_angle_deg = 20;
+    p.iterations = 4;
+    Mesh out;
+    REQUIRE(nuc::remesh(in, p, out).ok());
+    const MeshQuality q = nuc::mesh_quality(out, p.target_edge_length, &in, 2000);
+    INFO("L " << p.target_edge_length << " faces " << q.faces << " min angle " << q.min_angle_deg << " valence6 " << q.valence6);
+    CHECK(q.min_angle_deg >= 30);
+    CHECK(q.below_30 == 0);
+    CHECK(q.valence6 >= 0.65);
+    CHECK(q.hausdorff() * q.bbox_diagonal <= 0.2 * p.target_edge_length);  // the quads are not planar: ~0.1 L
+    CHECK(topology_of(out).genus == 1);
+  }
+}
+
+// Distance from x to the surface of m.
+double distance_to(const Mesh& m, const Vec3& x) {
+  std::vector<std::array<Index, 3>> tris;
+  m.triangulate(tris);
+  nuc::TriangleTree tree;
+  tree.build(m.positions, tris);
+  return std::sqrt(tree.closest(x).dist2);
+}
+
+TEST_CASE("remesh: blunt tips without features keep the output near them") {
+  // Spheres with the pole pulled out by 15-25% (angle sums at the tip ~ 260-300 degrees),
+  // features off: the chords around the tip cut it by 0.54-0.8 L unless the final pass
+  // puts an output vertex on input vertices missed by more than L/2. Whether one split
+  // there passes the pass's angle checks depends on the local mesh (which differs between
+  // platforms: the sphere's sines and cosines do), so the bound is on most of the cases.
+  int near = 0, cases = 0;
+  for (double pull : {1.15, 1.2, 1.25})
+    for (double L : {0.15, 0.18, 0.21}) {
+      Mesh in = nuctest::sphere(32, 16);
+      Index top = 0;
+      for (Index v = 0; v < in.num_vertices(); ++v)
+        if (in.positions[v].z() > in.positions[top].z()) top = v;
+      const Vec3 tip = in.positions[top] * pull;
+      in.positions[top] = tip;
+      RemeshParams p;
+      p.target_edge_length = L;
+      p.feature_angle_deg = 0;
+      Mesh out;
+      REQUIRE(nuc::remesh(in, p, out).ok());
+      const MeshQuality q = nuc::mesh_quality(out, L, &in, 2000);
+      const double d = distance_to(out, tip);
+      INFO("pull " << pull << " L " << L << " faces " << q.faces << " tip to output " << d / L << " L, min angle "
+                   << q.min_angle_deg);
+      CHECK(q.min_angle_deg >= 30);
+      CHECK(q.in_band >= 0.9);
+      CHECK(topology_of(out).genus == 0);
+      ++cases;
+      if (d <= 0.5 * L) ++near;
+    }
+  INFO(near << " of " << cases << " tips within L/2 of the output");
+  CHECK(near >= 7);  // without the final pass: 4 of 9 (x86-64); with it 9 of 9 (x86-64), 8 of 9 (armhf)
+}
+
+// A flat square (24 x 24 cells) with a short ridge in the middle whose fold fades out at
+// both ends: a feature chain of about 0.08 with two free ends.
+Mesh ridge_plate() {
+  const double h = 1.0 / 24, lift = h * std::tan(50 * kPi / 180);
+  return nuctest::grid(24, 24, 1.0, 1.0, true, [&](double x, double y) {
+    const double along = std::max(0.0, 1 - std::abs(x - 0.5) / 0.1), across = std::max(0.0, 1 - std::abs(y - 0.5) / h);
+    return lift * along * across;
+  });
+}
+
+TEST_CASE("remesh: a feature fragment shorter than 0.8 L with free ends is not kept") {
+  const Mesh in = ridge_plate();
+  // the input holds such a fragment at the 60 degree threshold: kept at a fine L
+  RemeshParams p;
+  p.target_edge_length = 0.03;
+  Mesh out;
+  nuc::RemeshReport rep;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  INFO("fine: " << rep.feature_edges << " feature edges, " << rep.polylines << " polylines, " << rep.corners << " corners");
+  CHECK(rep.feature_edges >= 2);
+  CHECK(rep.polylines == 5);  // the ridge and the four sides of the boundary
+  // coarse: the fragment (~0.08) is below 0.8 L = 0.12 and is smoothed like the rest
+  p.target_edge_length = 0.15;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  const MeshQuality q = nuc::mesh_quality(out, p.target_edge_length, &in, 2000);
+  INFO("coarse: " << rep.feature_edges << " feature edges, faces " << q.faces << " in band " << q.in_band
+                  << " min angle " << q.min_angle_deg);
+  CHECK(rep.feature_edges == 0);
+  CHECK(rep.polylines == 4);
+  CHECK(rep.boundary_edges == 96);
+  CHECK(q.edge_min >= 0.5);
+  CHECK(topology_of(out).boundary_loops == 1);
+}
+
 TEST_CASE("remesh: torus (quads) keeps genus 1") {
   const Mesh in = nuctest::torus(48, 16);
   Expect e;
