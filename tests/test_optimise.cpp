@@ -593,6 +593,27 @@ BSplineSurface trimmed_disc_patch() {
   return s;
 }
 
+// A valid mesh with one component, one boundary loop and genus 0.
+void check_disk(const Mesh& m) {
+  REQUIRE(validate(m).ok());
+  Adjacency adj;
+  REQUIRE(build_adjacency(m, adj).ok());
+  const Topology t = compute_topology(m, adj);
+  CHECK(t.components == 1);
+  CHECK(t.boundary_loops == 1);
+  CHECK(t.genus == 0);
+}
+
+// Strategy aligned along a chart grid's rows, from its corner cell.
+SkeletonParams grid_skeleton_params(const ChartGrid& g, const Surface* surface = nullptr) {
+  SkeletonParams sp;
+  sp.strategy = SkeletonStrategy::aligned;
+  sp.face_directions = g.row_direction;
+  sp.start_facet = g.corner_face;
+  sp.surface = surface;
+  return sp;
+}
+
 }  // namespace
 
 TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; errors named") {
@@ -601,16 +622,12 @@ TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; error
   Mesh m;
   ChartGrid g;
   REQUIRE(chart_grid(*s, cell, m, &g, false).ok());
-  REQUIRE(validate(m).ok());
+  check_disk(m);
   CHECK(m.num_faces() == g.rows * g.columns);  // an untrimmed square: every cell kept
   CHECK(g.rows >= 4);
   CHECK(Index(g.row_direction.size()) == m.num_faces());
   Adjacency adj;
   REQUIRE(build_adjacency(m, adj).ok());
-  const Topology t = compute_topology(m, adj);
-  CHECK(t.components == 1);
-  CHECK(t.boundary_loops == 1);
-  CHECK(t.genus == 0);
   bool corner_open = false;
   for (Index h = m.face_offsets[g.corner_face]; h < m.face_offsets[g.corner_face + 1]; ++h)
     corner_open = corner_open || adj.opposite[h] == kNone;
@@ -655,12 +672,7 @@ TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; error
   Mesh ma;
   ChartGrid ga;
   REQUIRE(chart_grid(*s, cell, ma, &ga).ok());
-  REQUIRE(validate(ma).ok());
-  REQUIRE(build_adjacency(ma, adj).ok());
-  const Topology ta = compute_topology(ma, adj);
-  CHECK(ta.components == 1);
-  CHECK(ta.boundary_loops == 1);
-  CHECK(ta.genus == 0);
+  check_disk(ma);
   int pentagons = 0, wrong = 0;
   for (Index f = 0; f < ma.num_faces(); ++f) {
     pentagons += ma.face_size(f) == 5;
@@ -675,23 +687,14 @@ TEST_CASE("chart_grid: rows of quads, manifold, oriented with the surface; error
   CAPTURE(spread_adaptive);
   CHECK(spread_adaptive < 0.8 * spread_regular);
   {
-    SkeletonParams sp;
-    sp.strategy = SkeletonStrategy::aligned;
-    sp.face_directions = ga.row_direction;
-    sp.start_facet = ga.corner_face;
     Path p;
-    REQUIRE(coverage_skeleton(ma, sp, p).ok());
+    REQUIRE(coverage_skeleton(ma, grid_skeleton_params(ga), p).ok());
     CHECK(nuctest::check_skeleton(ma, p) == "");
   }
   // a trimmed chart: only cells inside, still a manifold disk
   const BSplineSurface disc = trimmed_disc_patch();
   REQUIRE(chart_grid(disc, 0.07, m, &g).ok());
-  REQUIRE(validate(m).ok());
-  REQUIRE(build_adjacency(m, adj).ok());
-  const Topology td = compute_topology(m, adj);
-  CHECK(td.components == 1);
-  CHECK(td.boundary_loops == 1);
-  CHECK(td.genus == 0);
+  check_disk(m);
   double area = 0;
   for (Index f = 0; f < m.num_faces(); ++f) {
     area += m.face_area_vector(f).norm();
@@ -718,10 +721,7 @@ TEST_CASE("skeleton: strategy aligned on a chart grid walks a boustrophedon") {
   ChartGrid g;
   REQUIRE(chart_grid(plane, 0.05, m, &g).ok());
   REQUIRE(g.rows == 6);
-  SkeletonParams sp;
-  sp.strategy = SkeletonStrategy::aligned;
-  sp.face_directions = g.row_direction;
-  sp.start_facet = g.corner_face;
+  SkeletonParams sp = grid_skeleton_params(g);
   Path a, p;
   REQUIRE(coverage_skeleton(m, sp, a).ok());
   CHECK(nuctest::check_skeleton(m, a) == "");
@@ -765,13 +765,8 @@ TEST_CASE("optimise_path: the turn penalty keeps a boustrophedon's turning low")
   Mesh m;
   ChartGrid g;
   REQUIRE(chart_grid(*s, 0.09, m, &g).ok());
-  SkeletonParams sp;
-  sp.strategy = SkeletonStrategy::aligned;
-  sp.face_directions = g.row_direction;
-  sp.start_facet = g.corner_face;
-  sp.surface = s.get();
   Path skel;
-  REQUIRE(coverage_skeleton(m, sp, skel).ok());
+  REQUIRE(coverage_skeleton(m, grid_skeleton_params(g, s.get()), skel).ok());
   EvalParams ep;
   ep.tool = tool;
   ep.samples = 20000;
