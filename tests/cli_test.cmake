@@ -99,6 +99,13 @@ if(NOT mj MATCHES "\"U\": [0-9.e-]+, \"C\": [0-9.e-]+, \"O\": [0-9.e-]+, \"Max\"
   message(SEND_ERROR "metrics.json lacks the eval keys, seed or timings:\n${mj}")
 endif()
 run(0 "N = 2000 fresh samples" plan ${SADDLE} --edge 0.05 --iterations 2000 --samples 2000 --strategy paper -o ${WORK}/plan_mesh)
+# the turn-reducing route: strategy aligned walks a chart grid of the surface
+run(0 "chart-grid" plan saddle-flat --edge 0.09 --iterations 2000 --samples 2000 --strategy aligned -o ${WORK}/plan_grid)
+file(READ ${WORK}/plan_grid/metrics.json mg)
+if(NOT mg MATCHES "\"mesh\": \"chart-grid\"")
+  message(SEND_ERROR "metrics.json of an aligned plan does not name the chart grid:\n${mg}")
+endif()
+run(2 "--mesh expects remesh, tessellate or chart-grid" plan saddle-flat --mesh grid -o ${WORK}/p)
 run(2 "needs -o OUTDIR" plan saddle-flat)
 run(2 "--strategy expects" plan saddle-flat --strategy nope -o ${WORK}/p)
 run(2 "--time expects" plan saddle-flat --time 0 -o ${WORK}/p)
