@@ -294,166 +294,146 @@ Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info, boo
   if (!(ncol * nrow <= 2e7))
     return error(Code::budget_exceeded, "chart_grid: more than 20 million cells at cell size " + std::to_string(cell));
   const Index nc = Index(ncol), nr = Index(nrow);
-  bool flip = false;  // faces listed against S_a x S_b (set from the first cell)
   std::vector<double> cols;
   split(along_u ? su : sv, a0, a1, int(nc), cols);
   // Per column line a_i, the row lines at equal steps of the length across the rows,
   // |S_a x S_b| / |S_a| db (not |S_b| db): where the chart's lines are oblique the rows
   // then keep their 3-D spacing (the walk's passes are a half cell apart across them).
-  std::vector<double> bs(size_t(nc + 1) * size_t(nr + 1));
   std::vector<std::vector<double>> across(size_t(nc) + 1, std::vector<double>(K));
   std::vector<double> across_len(size_t(nc) + 1, 0.0);
-  {
-    std::vector<double> at;
-    for (Index i = 0; i <= nc; ++i) {
-      std::vector<double>& w = across[size_t(i)];
-      for (int k = 0; k < K; ++k) {
-        Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
-        s.eval(uv_of(cols[size_t(i)], b0 + (b1 - b0) * k / (K - 1)), &du, &dv);
-        const Vec3& da = along_u ? du : dv;
-        const double x = du.cross(dv).norm() / std::max(da.norm(), 1e-300);
-        w[size_t(k)] = std::isfinite(x) ? x : 0;
-        if (k > 0) across_len[size_t(i)] += 0.5 * (w[size_t(k)] + w[size_t(k - 1)]) * (b1 - b0) / (K - 1);
-      }
-      split(w, b0, b1, int(nr), at);
-      for (Index k = 0; k <= nr; ++k) bs[size_t(i) * size_t(nr + 1) + size_t(k)] = at[size_t(k)];
+  for (Index i = 0; i <= nc; ++i) {
+    std::vector<double>& w = across[size_t(i)];
+    for (int k = 0; k < K; ++k) {
+      Vec3 du = Vec3::Zero(), dv = Vec3::Zero();
+      s.eval(uv_of(cols[size_t(i)], b0 + (b1 - b0) * k / (K - 1)), &du, &dv);
+      const Vec3& da = along_u ? du : dv;
+      const double x = du.cross(dv).norm() / std::max(da.norm(), 1e-300);
+      w[size_t(k)] = std::isfinite(x) ? x : 0;
+      if (k > 0) across_len[size_t(i)] += 0.5 * (w[size_t(k)] + w[size_t(k - 1)]) * (b1 - b0) / (K - 1);
     }
   }
+  // Rows per column line: nr everywhere, or (adaptive_rows) from that line's own length
+  // across the rows, neighbours at most one apart; where the count changes, one cell of
+  // the strip is a pentagon (two rows on one side, one on the other).
+  std::vector<Index> m(size_t(nc) + 1, nr);
   if (adaptive_rows) {
-    // Rows per column line from that line's own length across the rows, neighbours at
-    // most one apart; where the count changes, one cell of the strip is a pentagon (two
-    // rows on one side, one on the other). Only where every cell is inside the domain
-    // (a trimmed chart keeps the regular lattice, whose corner-sharing cells are handled
-    // below).
-    std::vector<Index> m(size_t(nc) + 1);
     for (Index i = 0; i <= nc; ++i) m[size_t(i)] = Index(std::max(1.0, std::round(across_len[size_t(i)] / cell)));
     for (Index i = 0; i <= nc; ++i)  // the largest counts below m with neighbours one apart
       for (Index j = 0; j <= nc; ++j) m[size_t(i)] = std::min(m[size_t(i)], m[size_t(j)] + std::abs(i - j));
-    const bool varies = *std::max_element(m.begin(), m.end()) != *std::min_element(m.begin(), m.end());
-    if (varies) {
-      std::vector<std::vector<Vec2>> nodes(size_t(nc) + 1);
-      std::vector<double> at;
-      for (Index i = 0; i <= nc; ++i) {
-        split(across[size_t(i)], b0, b1, int(m[size_t(i)]), at);
-        for (double b : at) nodes[size_t(i)].push_back(uv_of(cols[size_t(i)], b));
-      }
-      // cells of strip i as lists of (line, node) corners, in (a, b) counter-clockwise order
-      std::vector<std::vector<std::pair<Index, Index>>> cells;
-      std::vector<Index> cell_strip;
-      for (Index i = 0; i < nc; ++i) {
-        const Index ml = m[size_t(i)], mr = m[size_t(i + 1)];
-        const Index rows_here = std::min(ml, mr), j = rows_here / 2;  // the pentagon's row
-        for (Index k = 0; k < rows_here; ++k) {
-          const Index dl = ml > mr && k > j ? 1 : 0, dr = mr > ml && k > j ? 1 : 0;
-          std::vector<std::pair<Index, Index>> c = {{i, k + dl}, {i + 1, k + dr}, {i + 1, k + dr + 1}};
-          if (mr > ml && k == j) c.push_back({i + 1, k + 2});
-          if (ml > mr && k == j) c.push_back({i, k + 2});
-          c.push_back({i, k + dl + 1});
-          cells.push_back(std::move(c));
-          cell_strip.push_back(i);
-        }
-      }
-      bool inside = true;
-      for (const auto& c : cells) {
-        Vec2 ctr = Vec2::Zero();
-        for (auto [li, ni] : c) ctr += nodes[size_t(li)][size_t(ni)];
-        if (!s.chart_contains(ctr / double(c.size()))) { inside = false; break; }
-      }
-      if (inside) {
-        std::vector<std::vector<Index>> vid2(size_t(nc) + 1);
-        for (Index i = 0; i <= nc; ++i) vid2[size_t(i)].assign(nodes[size_t(i)].size(), kNone);
-        ChartGrid g;
-        g.rows_along_u = along_u;
-        g.rows = *std::max_element(m.begin(), m.end());
-        g.columns = nc;
-        std::vector<Index> q;
-        for (const auto& c : cells) {
-          q.clear();
-          Vec3 left = Vec3::Zero(), right = Vec3::Zero();
-          double nl = 0, nrt = 0;
-          Vec2 ctr = Vec2::Zero();
-          for (auto [li, ni] : c) {
-            Index& id = vid2[size_t(li)][size_t(ni)];
-            if (id == kNone) id = out.add_vertex(s.eval(nodes[size_t(li)][size_t(ni)]).position);
-            q.push_back(id);
-            ctr += nodes[size_t(li)][size_t(ni)];
-            if (li == c[0].first) left += out.positions[id], nl += 1; else right += out.positions[id], nrt += 1;
-          }
-          if (g.corner_face == kNone) {
-            Vec3 du, dv;
-            const SurfacePoint sp = s.eval(ctr / double(c.size()), &du, &dv);
-            flip = (along_u ? du.cross(dv) : dv.cross(du)).dot(sp.normal) < 0;
-            g.corner_face = 0;
-          }
-          if (flip) std::reverse(q.begin() + 1, q.end());
-          out.add_face(q.data(), Index(q.size()));
-          const Vec3 d = right / nrt - left / nl;
-          g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
-        }
-        if (info) *info = std::move(g);
-        return Status::Ok();
+  }
+  // nodes per line; cells of strip i (row k of the strip) as (line, node) corners in (a, b)
+  // counter-clockwise order, strip by strip
+  std::vector<std::vector<Vec2>> nodes;
+  std::vector<std::vector<std::pair<Index, Index>>> cells;
+  std::vector<Vec2> centres;
+  std::vector<char> keep;
+  Index nkeep = 0;
+  auto build = [&]() {
+    nodes.assign(size_t(nc) + 1, {});
+    cells.clear();
+    std::vector<double> at;
+    for (Index i = 0; i <= nc; ++i) {
+      split(across[size_t(i)], b0, b1, int(m[size_t(i)]), at);
+      for (double b : at) nodes[size_t(i)].push_back(uv_of(cols[size_t(i)], b));
+    }
+    for (Index i = 0; i < nc; ++i) {
+      const Index ml = m[size_t(i)], mr = m[size_t(i + 1)];
+      const Index rows_here = std::min(ml, mr), j = rows_here / 2;  // the pentagon's row
+      for (Index k = 0; k < rows_here; ++k) {
+        const Index dl = ml > mr && k > j ? 1 : 0, dr = mr > ml && k > j ? 1 : 0;
+        std::vector<std::pair<Index, Index>> c = {{i, k + dl}, {i + 1, k + dr}, {i + 1, k + dr + 1}};
+        if (mr > ml && k == j) c.push_back({i + 1, k + 2});
+        if (ml > mr && k == j) c.push_back({i, k + 2});
+        c.push_back({i, k + dl + 1});
+        cells.push_back(std::move(c));
       }
     }
+    centres.clear();
+    keep.assign(cells.size(), 0);
+    nkeep = 0;
+    for (size_t c = 0; c < cells.size(); ++c) {
+      Vec2 ctr = Vec2::Zero();
+      for (auto [li, ni] : cells[c]) ctr += nodes[size_t(li)][size_t(ni)];
+      centres.push_back(ctr / double(cells[c].size()));
+      if (s.chart_contains(centres.back())) keep[c] = 1, ++nkeep;
+    }
+  };
+  bool regular = *std::max_element(m.begin(), m.end()) == *std::min_element(m.begin(), m.end());
+  if (regular) m.assign(size_t(nc) + 1, nr);
+  build();
+  if (!regular && nkeep != Index(cells.size())) {
+    // a trimmed chart keeps the regular lattice, whose corner-sharing cells are handled below
+    m.assign(size_t(nc) + 1, nr);
+    regular = true;
+    build();
   }
-  auto node = [&](Index i, Index k) { return uv_of(cols[size_t(i)], bs[size_t(i) * size_t(nr + 1) + size_t(k)]); };
-  std::vector<char> keep(size_t(nc) * size_t(nr), 0);
-  auto at = [&](Index i, Index k) -> char& { return keep[size_t(k) * size_t(nc) + size_t(i)]; };
-  auto kept = [&](Index i, Index k) { return i >= 0 && k >= 0 && i < nc && k < nr && at(i, k); };
-  auto centre = [&](Index i, Index k) { return Vec2(0.25 * (node(i, k) + node(i + 1, k) + node(i + 1, k + 1) + node(i, k + 1))); };
-  Index nkeep = 0;
-  for (Index k = 0; k < nr; ++k)
-    for (Index i = 0; i < nc; ++i)
-      if (s.chart_contains(centre(i, k))) at(i, k) = 1, ++nkeep;
-  // no vertex shared by two diagonal cells alone: drop the one with fewer edge neighbours
-  // (removals only, so this ends; a fixed scan order keeps it deterministic)
-  auto degree = [&](Index i, Index k) { return int(kept(i - 1, k)) + kept(i + 1, k) + kept(i, k - 1) + kept(i, k + 1); };
-  for (bool changed = true; changed;) {
-    changed = false;
-    for (Index k = 0; k <= nr; ++k)
-      for (Index i = 0; i <= nc; ++i) {
-        // cells around node (i, k): a = (i-1, k-1), b = (i, k-1), c = (i-1, k), d = (i, k)
-        const bool a = kept(i - 1, k - 1), b = kept(i, k - 1), c = kept(i - 1, k), d = kept(i, k);
-        Index di = kNone, dk = kNone;
-        if (a && d && !b && !c) {
-          if (degree(i - 1, k - 1) < degree(i, k)) di = i - 1, dk = k - 1; else di = i, dk = k;
-        } else if (b && c && !a && !d) {
-          if (degree(i, k - 1) < degree(i - 1, k)) di = i, dk = k - 1; else di = i - 1, dk = k;
+  if (regular) {
+    // no vertex shared by two diagonal cells alone: drop the one with fewer edge neighbours
+    // (removals only, so this ends; a fixed scan order keeps it deterministic)
+    const Index rows = m[0];
+    auto kept = [&](Index i, Index k) {
+      return i >= 0 && k >= 0 && i < nc && k < rows && keep[size_t(i) * size_t(rows) + size_t(k)];
+    };
+    auto degree = [&](Index i, Index k) { return int(kept(i - 1, k)) + kept(i + 1, k) + kept(i, k - 1) + kept(i, k + 1); };
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (Index k = 0; k <= rows; ++k)
+        for (Index i = 0; i <= nc; ++i) {
+          // cells around node (i, k): a = (i-1, k-1), b = (i, k-1), c = (i-1, k), d = (i, k)
+          const bool a = kept(i - 1, k - 1), b = kept(i, k - 1), c = kept(i - 1, k), d = kept(i, k);
+          Index di = kNone, dk = kNone;
+          if (a && d && !b && !c) {
+            if (degree(i - 1, k - 1) < degree(i, k)) di = i - 1, dk = k - 1; else di = i, dk = k;
+          } else if (b && c && !a && !d) {
+            if (degree(i, k - 1) < degree(i - 1, k)) di = i, dk = k - 1; else di = i - 1, dk = k;
+          }
+          if (di != kNone) { keep[size_t(di) * size_t(rows) + size_t(dk)] = 0; --nkeep; changed = true; }
         }
-        if (di != kNone) { at(di, dk) = 0; --nkeep; changed = true; }
-      }
+    }
   }
   if (nkeep == 0)
     return error(Code::invalid_argument, "chart_grid: no cell of size " + std::to_string(cell) + " has its centre in the domain");
-  std::vector<Index> vid(size_t(nc + 1) * size_t(nr + 1), kNone);
-  auto vertex = [&](Index i, Index k) {
-    Index& id = vid[size_t(k) * size_t(nc + 1) + size_t(i)];
-    if (id == kNone) id = out.add_vertex(s.eval(node(i, k)).position);
-    return id;
-  };
-  // orientation: S_a x S_b against the surface normal at the first kept cell's centre
-  for (Index k = 0, found = 0; k < nr && !found; ++k)
-    for (Index i = 0; i < nc && !found; ++i)
-      if (at(i, k)) {
-        Vec3 du, dv;
-        const SurfacePoint sp = s.eval(centre(i, k), &du, &dv);
-        flip = (along_u ? du.cross(dv) : dv.cross(du)).dot(sp.normal) < 0;
-        found = 1;
-      }
+  // faces row by row (row k of each strip, strips in order): the first is the corner cell
+  std::vector<size_t> order;
+  for (size_t c = 0; c < cells.size(); ++c)
+    if (keep[c]) order.push_back(c);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t x, size_t y) { return cells[x][0].second < cells[y][0].second; });
+  std::vector<std::vector<Index>> vid(size_t(nc) + 1);
+  for (Index i = 0; i <= nc; ++i) vid[size_t(i)].assign(nodes[size_t(i)].size(), kNone);
   ChartGrid g;
   g.rows_along_u = along_u;
-  g.rows = nr;
+  g.rows = *std::max_element(m.begin(), m.end());
   g.columns = nc;
-  // faces row by row: the first face is the corner cell
-  for (Index k = 0; k < nr; ++k)
-    for (Index i = 0; i < nc; ++i) {
-      if (!at(i, k)) continue;
-      Index q[4] = {vertex(i, k), vertex(i + 1, k), vertex(i + 1, k + 1), vertex(i, k + 1)};
-      const Vec3 d = out.positions[q[1]] + out.positions[q[2]] - out.positions[q[0]] - out.positions[q[3]];
-      if (flip) std::swap(q[1], q[3]);
-      if (g.corner_face == kNone) g.corner_face = out.num_faces();
-      out.add_face(q, 4);
-      g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
+  g.corner_face = 0;
+  std::vector<Index> q;
+  bool flip = false;  // faces listed against S_a x S_b (set from the corner cell)
+  for (size_t c : order) {
+    if (c == order.front()) {
+      // orientation: S_a x S_b against the surface normal at the corner cell's centre
+      Vec3 du, dv;
+      const SurfacePoint sp = s.eval(centres[c], &du, &dv);
+      flip = (along_u ? du.cross(dv) : dv.cross(du)).dot(sp.normal) < 0;
     }
+    q.clear();
+    Vec3 left = Vec3::Zero(), right = Vec3::Zero();
+    double n_left = 0;
+    for (auto [li, ni] : cells[c]) {
+      Index& id = vid[size_t(li)][size_t(ni)];
+      if (id == kNone) id = out.add_vertex(s.eval(nodes[size_t(li)][size_t(ni)]).position);
+      q.push_back(id);
+      if (li == cells[c][0].first) left += out.positions[id], n_left += 1; else right += out.positions[id];
+    }
+    // along the row: from the cell's left corners to its right ones (on the regular
+    // lattice a quad's corners are left, right, right, left; with varying rows the means,
+    // as a pentagon has three corners on one side)
+    const std::vector<Vec3>& P = out.positions;
+    const Vec3 d = regular ? Vec3(P[q[1]] + P[q[2]] - P[q[0]] - P[q[3]])
+                           : Vec3(right / (double(q.size()) - n_left) - left / n_left);
+    if (flip) std::reverse(q.begin() + 1, q.end());
+    out.add_face(q.data(), Index(q.size()));
+    g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
+  }
   if (info) *info = std::move(g);
   return Status::Ok();
 }
