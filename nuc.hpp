@@ -1568,7 +1568,11 @@ struct OptimiseParams {
   double pose_spacing = 0;
   /// Draw new samples every `resample_every` proposals (0 = never): the path then
   /// cannot fit itself to one sample set (the Cost it is judged by uses other samples).
+  /// Above `resample_reference` samples the interval grows in proportion to them: a
+  /// proposal is local, so the proposals per unit area between redraws stay the same,
+  /// while a redraw costs O(samples) (it was most of the run time on a 700-disc mesh).
   size_t resample_every = 5000;
+  static constexpr size_t resample_reference = 25000;
   /// Every `hot_spot_every` sample redraws (0 = never), the points covered 3 or more
   /// times among 4x as many fresh samples join all later sample sets: the small spots
   /// (e.g. inside a turn of radius r) where Max > 2 are otherwise rarely sampled.
@@ -10710,42 +10714,63 @@ void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<V
   surface.sample(4 * n, seed, raw);
   std::vector<Vec3> pts(raw.size());
   for (size_t i = 0; i < raw.size(); ++i) pts[i] = raw[i].position;
-  // spacing a bit under that of n points packed on the area, so the greedy pass keeps n
+  // spacing under that of n points packed on the area, so the greedy pass keeps n: 0.75
+  // of it was always too strict (on the benchmark surfaces the pass then kept too few and
+  // ran again at 0.85x), so it starts at 0.75 x 0.85
   double spacing = 0.75 * std::sqrt(surface.area() / double(n));
+  spacing *= 0.85;
   Eigen::AlignedBox3d box;
   box.setEmpty();
   for (const Vec3& q : pts) box.extend(q);
   const Vec3 ext = box.max() - box.min();
-  std::vector<Index> head, next;
+  // Accepted points in per-cell linked lists; the cells are hashed (open addressing),
+  // not a dense 3-D array: a surface fills few of its bounding box's cells, and a dense
+  // array per call cost most of the optimiser's time on large meshes.
+  std::vector<Index> next;
+  std::vector<uint64_t> keys;
+  std::vector<Index> heads;
+  const uint64_t kEmpty = ~uint64_t(0);
   for (int attempt = 0; attempt < 8; ++attempt) {
     out.clear();
-    // greedy thinning in sampling order; accepted points in per-cell linked lists
-    double cell = spacing;
-    for (;;) {
-      double total = 1;
-      for (int k = 0; k < 3; ++k) total *= std::floor(ext[k] / cell) + 1;
-      if (total <= 8.0 * double(pts.size()) + 1e5) break;
-      cell *= 1.25;
-    }
-    int dims[3];
-    for (int k = 0; k < 3; ++k) dims[k] = int(std::floor(ext[k] / cell)) + 1;
-    head.assign(size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]), kNone);
     next.clear();
+    // cells of twice the spacing: a point's neighbours within the spacing then lie in its
+    // own cell or the next one on its nearer side, per axis (8 cells, not 27); and few
+    // enough cells per axis for 21 bits
+    const double cell = std::max(2 * spacing, ext.maxCoeff() / double(1 << 20));
     const double s2 = spacing * spacing;
-    const int reach = int(std::ceil(spacing / cell));
+    size_t cap = 64;
+    while (cap < 2 * n + 16) cap *= 2;
+    keys.assign(cap, kEmpty);
+    heads.assign(cap, kNone);
+    auto slot = [&](uint64_t key) {
+      uint64_t h = key * 0x9e3779b97f4a7c15ULL;
+      size_t i = size_t(h >> 20) & (cap - 1);
+      while (keys[i] != kEmpty && keys[i] != key) i = (i + 1) & (cap - 1);
+      return i;
+    };
+    auto pack = [](int x, int y, int z) { return uint64_t(x) | (uint64_t(y) << 21) | (uint64_t(z) << 42); };
     for (size_t i = 0; i < pts.size() && out.size() < n; ++i) {
-      int c[3];
-      for (int k = 0; k < 3; ++k) c[k] = std::min(dims[k] - 1, std::max(0, int((pts[i][k] - box.min()[k]) / cell)));
+      int c[3], side[3];
+      for (int k = 0; k < 3; ++k) {
+        const double f = (pts[i][k] - box.min()[k]) / cell;
+        c[k] = std::min((1 << 21) - 2, std::max(0, int(f)));
+        side[k] = f - c[k] < 0.5 ? (c[k] > 0 ? -1 : 0) : 1;
+      }
       bool ok = true;
-      for (int z = std::max(0, c[2] - reach); ok && z <= std::min(dims[2] - 1, c[2] + reach); ++z)
-        for (int y = std::max(0, c[1] - reach); ok && y <= std::min(dims[1] - 1, c[1] + reach); ++y)
-          for (int x = std::max(0, c[0] - reach); ok && x <= std::min(dims[0] - 1, c[0] + reach); ++x)
-            for (Index o = head[(size_t(z) * dims[1] + y) * dims[0] + x]; o != kNone; o = next[size_t(o)])
-              if ((out[size_t(o)] - pts[i]).squaredNorm() < s2) { ok = false; break; }
+      for (int corner = 0; corner < 8 && ok; ++corner) {
+        const int dx = corner & 1 ? side[0] : 0, dy = corner & 2 ? side[1] : 0, dz = corner & 4 ? side[2] : 0;
+        if ((corner & 1 && !dx) || (corner & 2 && !dy) || (corner & 4 && !dz)) continue;  // at the lower border
+        const size_t sl = slot(pack(c[0] + dx, c[1] + dy, c[2] + dz));
+        if (keys[sl] == kEmpty) continue;
+        for (Index o = heads[sl]; o != kNone; o = next[size_t(o)])
+          if ((out[size_t(o)] - pts[i]).squaredNorm() < s2) { ok = false; break; }
+      }
       if (!ok) continue;
-      const size_t ci = (size_t(c[2]) * dims[1] + c[1]) * dims[0] + c[0];
-      next.push_back(head[ci]);
-      head[ci] = Index(out.size());
+      const uint64_t key = pack(c[0], c[1], c[2]);
+      const size_t sl = slot(key);
+      keys[sl] = key;
+      next.push_back(heads[sl]);
+      heads[sl] = Index(out.size());
       out.push_back(pts[i]);
     }
     if (out.size() >= n) return;
@@ -11335,6 +11360,9 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   };
 
   Rng rng(prm.seed ^ 0x9e3779b97f4a7c15ULL);
+  // redraws per unit area stay the same on large surfaces (see resample_every)
+  const size_t resample_interval =
+      size_t(double(prm.resample_every) * std::max(1.0, double(n_samples) / double(OptimiseParams::resample_reference)));
   const size_t budget = prm.iterations > 0 ? prm.iterations : size_t(prm.iterations_per_waypoint * double(W));
   const size_t trace_every = std::max<size_t>(1, budget / 50);
   rep.trace.push_back({0, 0.0, fc.cost()});
@@ -11352,9 +11380,9 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
       if (prm.time_limit > 0 && elapsed() >= prm.time_limit) { rep.stopped_by_time = true; break; }
     }
     if ((it + 1) % trace_every == 0) rep.trace.push_back({it + 1, elapsed(), fc.cost()});
-    if (prm.resample_every > 0 && it > 0 && it % prm.resample_every == 0) {
+    if (resample_interval > 0 && it > 0 && it % resample_interval == 0) {
       // new samples: the path cannot fit itself to one sample set
-      const size_t epoch = it / prm.resample_every;
+      const size_t epoch = it / resample_interval;
       const uint64_t es = detail::mix_seed(prm.seed, 100 + epoch);
       if (prm.hot_spot_every > 0 && epoch % size_t(prm.hot_spot_every) == 0) {
         // hot spots: points covered 3+ times among 4x as many samples; they stay in the

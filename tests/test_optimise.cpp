@@ -459,6 +459,39 @@ TEST_CASE("refine_path and even_samples") {
   CHECK(dmin > 0.3 * std::sqrt(0.04 / 2000));
 }
 
+TEST_CASE("even_samples equals the greedy thinning by brute force, on a closed surface") {
+  // the definition, checked against all pairs: area-uniform draws of 4n points, kept in
+  // sampling order if farther than the spacing from every kept one; the spacing starts at
+  // 0.75 x 0.85 sqrt(area / n) and is loosened by 0.85 until n are kept
+  std::unique_ptr<MeshSurface> ball;
+  REQUIRE(MeshSurface::create(nuctest::sphere(24, 12, 0.3), ball).ok());
+  for (size_t n : {size_t(700), size_t(1500)}) {
+    std::vector<Vec3> q;
+    even_samples(*ball, n, 7, q);
+    std::vector<SurfacePoint> raw;
+    ball->sample(4 * n, 7, raw);
+    double spacing = 0.75 * std::sqrt(ball->area() / double(n));
+    spacing *= 0.85;
+    std::vector<Vec3> ref;
+    for (int attempt = 0; attempt < 8; ++attempt) {
+      ref.clear();
+      for (size_t i = 0; i < raw.size() && ref.size() < n; ++i) {
+        bool ok = true;
+        for (const Vec3& k : ref)
+          if ((k - raw[i].position).squaredNorm() < spacing * spacing) { ok = false; break; }
+        if (ok) ref.push_back(raw[i].position);
+      }
+      if (ref.size() >= n) break;
+      spacing *= 0.85;
+    }
+    REQUIRE(ref.size() == n);
+    REQUIRE(q.size() == n);
+    size_t same = 0;
+    for (size_t i = 0; i < n; ++i) same += q[i] == ref[i];
+    CHECK(same == n);
+  }
+}
+
 TEST_CASE("plan_path: fixed edge, fresh evaluation, deterministic") {
   const SaddleSurface saddle(2.0, 0.06, "small saddle");
   PlanParams pp;
