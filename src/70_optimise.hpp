@@ -341,6 +341,7 @@ struct OptimiseReport {
   bool rounded = false;             ///< the corner rounding was kept (OptimiseParams::round_corners)
   size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
   size_t hot_spots = 0;             ///< hot-spot samples found (OptimiseParams::hot_spot_every)
+  size_t redraws = 0;               ///< sample redraws (OptimiseParams::resample_every)
   std::vector<OptimiseTrace> trace;  ///< about 50 points over the run
 };
 
@@ -1261,6 +1262,7 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
       draw(n_samples, es, samples);
       samples.insert(samples.end(), hot.begin(), hot.end());
       fc.resample(samples);
+      ++rep.redraws;
       N = fc.num_samples();
     }
     // choose the waypoint and the direction

@@ -459,6 +459,24 @@ TEST_CASE("refine_path and even_samples") {
   CHECK(dmin > 0.3 * std::sqrt(0.04 / 2000));
 }
 
+TEST_CASE("optimise_path: the redraw interval grows with the samples above resample_reference") {
+  const auto s = flat_square(0.2);
+  const Path p = skeleton_of(*s, 0.1);
+  Tool tool;
+  for (size_t n : {size_t(5000), OptimiseParams::resample_reference, 2 * OptimiseParams::resample_reference}) {
+    OptimiseParams op = small_budget(2001);
+    op.samples = n;
+    op.resample_every = 200;
+    op.round_corners = 0;
+    op.hot_spot_every = 0;
+    Path out;
+    OptimiseReport rep;
+    REQUIRE(optimise_path(*s, p, tool, op, out, &rep).ok());
+    // redraws at multiples of the interval below 2001: 200 (x1) or 400 (x2) proposals
+    CHECK(rep.redraws == (n > OptimiseParams::resample_reference ? 5u : 10u));
+  }
+}
+
 TEST_CASE("even_samples equals the greedy thinning by brute force, on a closed surface") {
   // the definition, checked against all pairs: area-uniform draws of 4n points, kept in
   // sampling order if farther than the spacing from every kept one; the spacing starts at
