@@ -7,6 +7,8 @@ tools/deps.sh
 build=${1:-build}
 san=${NUC_SANITIZE:-0}
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=$([ "$san" = 1 ] && echo RelWithDebInfo || echo Release) \
-      -DNUC_SANITIZE=$([ "$san" = 1 ] && echo ON || echo OFF) >/dev/null
+      -DNUC_SANITIZE=$([ "$san" = 1 ] && echo ON || echo OFF) -DNUC_BUILD_TESTS=ON >/dev/null
 cmake --build "$build" -j"$(nproc)"
-cd "$build" && ctest --output-on-failure
+# tests ON above: tools/demo.sh configures the same ./build with them off; and no tests
+# found is an error, not a pass
+cd "$build" && ctest --output-on-failure --no-tests=error
