@@ -496,6 +496,12 @@ struct RemeshParams {
   /// this (degrees, in (0, 180]) is a corner and stays put, like vertices where != 2
   /// feature/boundary edges meet.
   double corner_angle_deg = 60;
+  /// With corner_scale > 0 (mesh units), corners from turns (not junctions or ends) are kept
+  /// at least corner_scale apart along their polyline, the sharpest first: the zigzags of a
+  /// ragged (scanned) boundary and the rims of holes a few L round then fix only a few
+  /// vertices instead of forcing edges far shorter than L. 0 (the default): every vertex
+  /// turning by more than corner_angle_deg is a corner. plan_path() uses L.
+  double corner_scale = 0;
   /// Project relaxed vertices back onto the input triangles (closest point within the
   /// vertex's feature-bounded patch). false leaves them in the tangent plane; feature and
   /// boundary vertices always stay on the input polylines.
@@ -504,6 +510,14 @@ struct RemeshParams {
   /// before any work), and the remesher stops with Code::budget_exceeded if splitting
   /// ever produces more than twice as many faces.
   size_t max_faces = 20'000'000;
+  /// Holes (boundary loops) whose perimeter is at most this (mesh units) are closed before
+  /// remeshing, by a fan of triangles around a new vertex at the loop's centroid, and the
+  /// output covers them; their edges are never features. 0 (the default) keeps every hole.
+  /// Scans leave many small jagged holes whose boundary corners stay put and hold the mesh
+  /// far finer than L; plan_path() closes those smaller than the tool (PlanParams::
+  /// fill_holes_rel). The longest loop of each component (its outer rim) and loops through
+  /// a vertex with two boundary edges out are never closed.
+  double fill_holes_perimeter = 0;
   /// Optional: called once per iteration (stage "remesh"); returning false cancels.
   ProgressFn progress;
 };
@@ -517,6 +531,7 @@ struct RemeshReport {
   Index polylines = 0;          ///< feature/boundary polylines (chains between corners, or closed loops)
   Index corners = 0;            ///< fixed vertices (polyline ends, junctions and sharp turns)
   Index patches = 0;            ///< surface regions bounded by features (each has its own search tree)
+  Index holes_filled = 0;       ///< holes closed before remeshing (RemeshParams::fill_holes_perimeter)
   size_t splits = 0, collapses = 0, flips = 0;
   int iterations = 0;
 };
@@ -534,7 +549,8 @@ struct RemeshReport {
 /// angle and changes the shape by at most 0.05 L (flips of bent pairs: 0.08 L).
 /// Features (see RemeshParams) and boundaries are kept
 /// as polylines: their vertices move only along the input polylines (by arc length) and
-/// their corners never move. Components, boundary loops and genus are preserved.
+/// their corners never move. Components, boundary loops and genus are preserved (less the
+/// holes closed by RemeshParams::fill_holes_perimeter, if set).
 /// The input may hold polygons (fan-triangulated first); the output holds triangles.
 /// Deterministic (no randomness). Input vertices referenced by no face are dropped.
 /// Errors (nothing is computed): Code::invalid_argument (L <= 0 or not finite, bad
@@ -1961,6 +1977,21 @@ struct PlanParams {
   /// Budget: surfaces larger than this many tool discs (area / (pi r^2)) are refused
   /// before any work with Code::budget_exceeded (the benchmark saddles are 80-200 discs).
   double max_tool_discs = 1e6;
+  /// Holes whose perimeter is at most max(fill_holes_rel · r, fill_holes_edges · L) are
+  /// closed before remeshing (RemeshParams::fill_holes_perimeter, which this replaces): the
+  /// tool's disc spans the first kind; the second cannot hold even fill_holes_edges edges
+  /// of length L, and such holes (scans are riddled with them) each keep a ring of small
+  /// triangles that makes the mesh far finer than L and the path overlap itself. 2π: rims
+  /// no longer than the disc's; 4: rims shorter than four edges. 0 and 0 keep every hole.
+  /// The path may then cross a closed hole (for a tool that must not, set both to 0); the
+  /// evaluation still samples the surface as it is.
+  double fill_holes_rel = 2 * 3.14159265358979323846;
+  double fill_holes_edges = 4;
+  /// RemeshParams::corner_scale, relative to L (replaces it when > 0): corners of boundaries
+  /// and features at least this far apart along them, so the zigzags of a ragged boundary
+  /// fix few vertices. 0.5: half an edge apart (1 plans the frontal bunny at a lower Cost,
+  /// 0.023 against 0.027, but with a spot covered 5 times; 0.5 keeps its Max at 3).
+  double corner_scale_rel = 0.5;
   /// Remeshing (paper Step 1); its target edge length is set by the plan. A MeshSurface is
   /// always remeshed from its own mesh. Other surfaces are remeshed from their
   /// tessellation at edge min(L/4, r/5) (isotropic in 3-D: the saddles' own tessellation
@@ -1985,6 +2016,16 @@ struct PlanTimings {
   double resolution = 0, remesh = 0, subdivide = 0, skeleton = 0, optimise = 0, evaluate = 0, total = 0;
 };
 
+/// Bits of PlanResult::warning_flags: the plan is made, but something in the input keeps it
+/// from being as good as it should (PlanResult::warnings says what, in words).
+enum PlanWarning : uint32_t {
+  /// The remeshed mesh has far more faces (over twice) than its edge length L gives on its
+  /// area and boundaries: parts thinner than a few L (a tool too large for them), boundary
+  /// corners, short features or small holes hold it finer than L, and the path overlaps
+  /// itself. A smaller tool, or repair the mesh and close its holes (fill_holes_rel).
+  plan_warning_mesh_finer_than_edge = 1u,
+};
+
 struct PlanResult {
   Path path;                 ///< the optimised path (surface normals)
   Path skeleton;             ///< the coverage skeleton before optimisation
@@ -1999,6 +2040,9 @@ struct PlanResult {
   OptimiseReport optimise;
   PlanTimings timings;
   uint64_t optimise_seed = 0, eval_seed = 0;  ///< the derived seeds used
+  Index holes_filled = 0;    ///< holes of the mesh closed before remeshing (fill_holes_rel)
+  uint32_t warning_flags = 0;         ///< PlanWarning bits
+  std::vector<std::string> warnings;  ///< one sentence per warning, naming the figures
 };
 
 /// surface -> mesh at edge L (remesh(), see PlanParams::remesh) -> coverage skeleton
@@ -4154,6 +4198,7 @@ class Remesher {
 
   double L = 1, high2 = 1, low2 = 1;
   bool project = true;
+  Index first_fill_face = std::numeric_limits<Index>::max();  // faces from here on close holes
   size_t face_limit = 0;
   size_t n_split = 0, n_collapse = 0, n_flip = 0;
 
@@ -4289,7 +4334,8 @@ class Remesher {
 
   // Feature edges, polylines, corners, patches and search trees over the input, which is
   // still the current mesh at this point.
-  void setup_features(double feature_angle_deg, double corner_angle_deg, double min_fragment, RemeshReport& rep) {
+  void setup_features(double feature_angle_deg, double corner_angle_deg, double min_fragment, RemeshReport& rep,
+                      double corner_scale = 0) {
     const Index nv = Index(P.size()), nf = num_faces();
     const double pi = 3.14159265358979323846;
     const double cos_feat = feature_angle_deg > 0 ? std::cos(feature_angle_deg * pi / 180) : -2.0;
@@ -4300,6 +4346,7 @@ class Remesher {
     };
     // dihedral above the threshold <=> n1.n2 < cos * |n1| |n2|
     auto sharp = [&](Index f, Index g) {
+      if (f >= first_fill_face || g >= first_fill_face) return false;  // a hole's fan bends freely
       const Vec3 a = fn(f), b = fn(g);
       const double d = a.dot(b);
       return d < cos_feat * std::sqrt(a.squaredNorm() * b.squaredNorm());
@@ -4366,6 +4413,22 @@ class Remesher {
       for (Index s = 0; s < ns; ++s) { vs[fill[corner[seg_h[s]]]++] = s; vs[fill[to(seg_h[s])]++] = s; }
     }
     auto other = [&](Index s, Index v) { const Index a = corner[seg_h[s]]; return a == v ? to(seg_h[s]) : a; };
+    std::vector<std::pair<double, Index>> sharp_turns;  // (cosine of the turn at scale, vertex), corner_scale only
+    // the point at arc length `len` from v along its polyline, leaving through segment s0
+    // (or the last point before a junction or an end; at most 1024 segments)
+    auto along = [&](Index v, Index s0, double len) {
+      Index s = s0, at = v;
+      for (int step = 0; step < 1024; ++step) {
+        const Index w = other(s, at);
+        const double l = (P[w] - P[at]).norm();
+        if (l >= len) return Vec3(P[at] + (len / l) * (P[w] - P[at]));
+        len -= l;
+        if (w == v || vs_start[w + 1] - vs_start[w] != 2) return P[w];
+        s = vs[vs_start[w]] == s ? vs[vs_start[w] + 1] : vs[vs_start[w]];
+        at = w;
+      }
+      return P[at];
+    };
     for (Index v = 0; v < nv; ++v) {
       const Index deg = vs_start[v + 1] - vs_start[v];
       if (deg == 0) continue;
@@ -4375,8 +4438,41 @@ class Remesher {
         const Vec3 d1 = (P[v] - P[other(vs[vs_start[v]], v)]).normalized();
         const Vec3 d2 = (P[other(vs[vs_start[v] + 1], v)] - P[v]).normalized();
         c = d1.dot(d2) < cos_corner;
+        if (c && corner_scale > 0) {
+          // ranked by the turn between the chords to the points half the scale away: a real
+          // corner turns as much there, the tooth of a zigzag much less
+          const Vec3 e1 = (P[v] - along(v, vs[vs_start[v]], 0.5 * corner_scale)).normalized();
+          const Vec3 e2 = (along(v, vs[vs_start[v] + 1], 0.5 * corner_scale) - P[v]).normalized();
+          sharp_turns.push_back({e1.dot(e2), v});
+          c = false;
+        }
       }
       if (c) { vflag[v] |= kCorner; ++rep.corners; }
+    }
+    if (!sharp_turns.empty()) {
+      // sharpest at scale first; one within corner_scale of a corner already kept (along
+      // the polyline, both ways) is not a corner: it would force edges shorter than that
+      std::sort(sharp_turns.begin(), sharp_turns.end());
+      auto corner_within = [&](Index v, Index s0) {
+        Index s = s0, at = v;
+        double len = corner_scale;
+        for (int step = 0; step < 1024; ++step) {
+          const Index w = other(s, at);
+          if (w == v) return false;  // around a closed loop without corners
+          if (vflag[w] & kCorner) return true;
+          len -= (P[w] - P[at]).norm();
+          if (len < 0) return false;
+          s = vs[vs_start[w]] == s ? vs[vs_start[w] + 1] : vs[vs_start[w]];
+          at = w;
+        }
+        return false;
+      };
+      for (const auto& t : sharp_turns) {
+        const Index v = t.second;
+        if (corner_within(v, vs[vs_start[v]]) || corner_within(v, vs[vs_start[v] + 1])) continue;
+        vflag[v] |= kCorner;
+        ++rep.corners;
+      }
     }
     // chains between corners, then closed loops without corners
     vt.assign(size_t(nv), 0.0);
@@ -5649,7 +5745,103 @@ inline double one_sided_hausdorff(const std::vector<Vec3>& from_pts, const std::
 #define NUC_REMESH_CHECK(r, stage) do { } while (0)
 #endif
 
-Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* report) {
+namespace detail {
+// `in` with its holes of perimeter <= max_perimeter closed (see RemeshParams::
+// fill_holes_perimeter): a fan around a new vertex at each loop's length-weighted centroid,
+// appended after the input's faces. The longest loop of each component is its rim, not a
+// hole. Returns the number of holes closed (0: `out` untouched).
+// A mesh with a directed edge used twice (non-manifold or inconsistently oriented) gets
+// nothing closed: build() reports it.
+inline Index close_small_holes(const Mesh& in, double max_perimeter, Mesh& out) {
+  std::vector<uint64_t> keys;
+  keys.reserve(in.face_indices.size());
+  auto key = [](Index a, Index b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); };
+  for (Index f = 0; f < in.num_faces(); ++f) {
+    const Index n = in.face_size(f);
+    for (Index i = 0; i < n; ++i) keys.push_back(key(in.face_vertex(f, i), in.face_vertex(f, (i + 1) % n)));
+  }
+  std::sort(keys.begin(), keys.end());
+  if (std::adjacent_find(keys.begin(), keys.end()) != keys.end()) return 0;
+  // boundary half-edges a -> b (no b -> a): next[a] = b; a vertex with two is ambiguous
+  const Index nv = in.num_vertices();
+  std::vector<Index> next(size_t(nv), kNone);
+  std::vector<char> ambiguous(size_t(nv), 0);
+  size_t nb = 0;
+  for (const uint64_t k : keys) {
+    const Index a = Index(k >> 32), b = Index(k & 0xffffffffu);
+    if (std::binary_search(keys.begin(), keys.end(), key(b, a))) continue;
+    ++nb;
+    if (next[a] != kNone) ambiguous[a] = 1;
+    next[a] = b;
+  }
+  if (nb == 0) return 0;
+  // components (union-find over the faces' vertices): a component's longest loop is its
+  // outer rim, never a hole
+  std::vector<Index> root(static_cast<size_t>(nv));
+  for (Index v = 0; v < nv; ++v) root[v] = v;
+  auto find = [&](Index v) {
+    while (root[v] != v) v = root[v] = root[root[v]];
+    return v;
+  };
+  for (Index f = 0; f < in.num_faces(); ++f)
+    for (Index i = 1; i < in.face_size(f); ++i) {
+      const Index x = find(in.face_vertex(f, 0)), y = find(in.face_vertex(f, i));
+      if (x != y) root[std::max(x, y)] = std::min(x, y);
+    }
+  struct Loop { Index first, count, component; double perimeter; Vec3 centroid; };
+  std::vector<Loop> loops;
+  std::vector<Index> loop_vertices;
+  std::vector<char> seen(size_t(nv), 0);
+  for (Index a0 = 0; a0 < nv; ++a0) {
+    if (next[a0] == kNone || seen[a0]) continue;
+    const size_t first = loop_vertices.size();
+    bool simple = true;
+    double perimeter = 0;
+    Vec3 weighted = Vec3::Zero();
+    for (Index a = a0;;) {
+      seen[a] = 1;
+      loop_vertices.push_back(a);
+      const Index b = next[a];
+      if (ambiguous[a] || b == kNone || loop_vertices.size() - first > nb) { simple = false; break; }
+      const double len = (in.positions[b] - in.positions[a]).norm();
+      perimeter += len;
+      weighted += 0.5 * len * (in.positions[a] + in.positions[b]);
+      if (b == a0) break;
+      if (seen[b]) { simple = false; break; }
+      a = b;
+    }
+    const Index count = Index(loop_vertices.size() - first);
+    if (!simple || count < 3 || !(perimeter > 0)) {
+      loop_vertices.resize(first);
+      continue;
+    }
+    loops.push_back({Index(first), count, find(a0), perimeter, weighted / perimeter});
+  }
+  // per component, its longest loop (the first of equal ones)
+  std::vector<Index> longest(size_t(nv), kNone);
+  for (Index k = 0; k < Index(loops.size()); ++k) {
+    Index& l = longest[loops[k].component];
+    if (l == kNone || loops[k].perimeter > loops[l].perimeter) l = k;
+  }
+  Index closed = 0;
+  for (Index k = 0; k < Index(loops.size()); ++k) {
+    const Loop& lp = loops[k];
+    if (longest[lp.component] == k || !(lp.perimeter <= max_perimeter)) continue;
+    if (closed == 0) out = in;
+    const Index c = Index(out.positions.size());
+    out.positions.push_back(lp.centroid);
+    for (Index i = 0; i < lp.count; ++i) {
+      const Index a = loop_vertices[size_t(lp.first + i)];
+      const Index t[3] = {next[a], a, c};  // the face across a -> b holds b -> a
+      out.add_face(t, 3);
+    }
+    ++closed;
+  }
+  return closed;
+}
+}  // namespace detail
+
+Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshReport* report) {
   const double L = prm.target_edge_length;
   if (!std::isfinite(L) || !(L > 0))
     return error(Code::invalid_argument, "remesh: target_edge_length must be finite and > 0 (got " + std::to_string(L) + ")");
@@ -5661,6 +5853,12 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
     return error(Code::invalid_argument, "remesh: corner_angle_deg must be in (0, 180] (got " + std::to_string(prm.corner_angle_deg) + ")");
   if (prm.max_faces == 0 || prm.max_faces > size_t(std::numeric_limits<Index>::max() / 8))
     return error(Code::invalid_argument, "remesh: max_faces must be in [1, " + std::to_string(std::numeric_limits<Index>::max() / 8) + "]");
+  if (!(prm.corner_scale >= 0) || !std::isfinite(prm.corner_scale))
+    return error(Code::invalid_argument, "remesh: corner_scale must be finite and >= 0 (got " + std::to_string(prm.corner_scale) + ")");
+  if (!(prm.fill_holes_perimeter >= 0) || !std::isfinite(prm.fill_holes_perimeter))
+    return error(Code::invalid_argument, "remesh: fill_holes_perimeter must be finite and >= 0 (got " +
+                                             std::to_string(prm.fill_holes_perimeter) + ")");
+  const Mesh& in = in_given;
   // validate() costs as much as two remeshing iterations on a coarsening run; a plain
   // triangle mesh gets the same face checks here, and build() finds what is left (edges,
   // fans, orientation). Anything it refuses, and every polygon mesh, goes to validate(),
@@ -5684,24 +5882,35 @@ Status remesh(const Mesh& in, const RemeshParams& prm, Mesh& out, RemeshReport* 
         area += 0.5 * (in.positions[fi[i]] - p0).cross(in.positions[fi[i + 1]] - p0).norm();
     }
   }
+  // holes closed after the checks above, so that their messages name the caller's mesh
+  Mesh filled;
+  const Index holes = prm.fill_holes_perimeter > 0 ? detail::close_small_holes(in, prm.fill_holes_perimeter, filled) : 0;
+  const Mesh& work = holes > 0 ? filled : in;
+  size_t ntri_in = 0;
+  for (Index f = 0; f < in.num_faces(); ++f) ntri_in += size_t(in.face_size(f) - 2);
+  for (Index f = in.num_faces(); f < work.num_faces(); ++f) {
+    const Index* fi = work.face_begin(f);
+    area += 0.5 * (work.positions[fi[1]] - work.positions[fi[0]]).cross(work.positions[fi[2]] - work.positions[fi[0]]).norm();
+  }
   // face budget from the area, before any work
   const double estimate = area / (std::sqrt(3.0) / 4.0 * L * L);
   if (!(estimate <= double(prm.max_faces)))
     return error(Code::budget_exceeded, "remesh: target_edge_length " + std::to_string(L) + " would give about " +
                                             std::to_string(estimate) + " faces, more than max_faces = " +
                                             std::to_string(prm.max_faces));
-  size_t ntri = 0;
-  for (Index f = 0; f < in.num_faces(); ++f) ntri += size_t(in.face_size(f) - 2);
+  const size_t ntri = ntri_in + size_t(work.num_faces() - in.num_faces());
   // room for the largest the mesh gets (input + expected output) before anything is filled
   detail::Remesher r;
   const size_t expect = size_t(std::min(estimate, double(prm.max_faces))) + ntri;
   r.corner.reserve(3 * expect); r.opp.reserve(3 * expect); r.hline.reserve(3 * expect); r.fpatch.reserve(expect);
-  r.P.reserve(expect / 2 + size_t(in.num_vertices()));
-  Status st = r.build(in);
+  r.P.reserve(expect / 2 + size_t(work.num_vertices()));
+  Status st = r.build(work);
   if (!st) return st.code == Code::invalid_mesh ? invalid(st) : st;
   RemeshReport rep;
-  rep.input_faces = r.num_faces();
-  r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, 0.8 * L, rep);
+  rep.input_faces = Index(ntri_in);
+  rep.holes_filled = holes;
+  if (holes > 0) r.first_fill_face = Index(ntri_in);
+  r.setup_features(prm.feature_angle_deg, prm.corner_angle_deg, 0.8 * L, rep, prm.corner_scale);
   r.L = L;
   r.project = prm.project;
   r.high2 = (4.0 / 3.0 * L) * (4.0 / 3.0 * L);
@@ -11568,6 +11777,28 @@ uint64_t plan_optimise_seed(uint64_t seed) { return detail::mix_seed(seed, 1); }
 uint64_t plan_eval_seed(uint64_t seed) { return detail::mix_seed(seed, 2); }
 uint64_t plan_search_seed(uint64_t seed) { return detail::mix_seed(seed, 3); }
 
+namespace detail {
+// Total length of the edges of m used by one face only (open boundaries).
+inline double boundary_length(const Mesh& m) {
+  std::vector<uint64_t> keys;
+  keys.reserve(m.face_indices.size());
+  for (Index f = 0; f < m.num_faces(); ++f)
+    for (Index i = 0, n = m.face_size(f); i < n; ++i) {
+      const uint32_t a = uint32_t(m.face_vertex(f, i)), b = uint32_t(m.face_vertex(f, (i + 1) % n));
+      keys.push_back((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
+    }
+  std::sort(keys.begin(), keys.end());
+  double len = 0;
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    if (j - i == 1) len += (m.positions[Index(keys[i] >> 32)] - m.positions[Index(keys[i] & 0xffffffffu)]).norm();
+    i = j;
+  }
+  return len;
+}
+}  // namespace detail
+
 Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res) {
   res = PlanResult();
   const auto t0 = std::chrono::steady_clock::now();
@@ -11586,6 +11817,11 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
   if (!(prm.aligned_turn_penalty >= 0) || !std::isfinite(prm.aligned_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
+  if (!(prm.corner_scale_rel >= 0) || !std::isfinite(prm.corner_scale_rel))
+    return error(Code::invalid_argument, "plan: corner_scale_rel must be >= 0 and finite");
+  if (!(prm.fill_holes_rel >= 0) || !std::isfinite(prm.fill_holes_rel) || !(prm.fill_holes_edges >= 0) ||
+      !std::isfinite(prm.fill_holes_edges))
+    return error(Code::invalid_argument, "plan: fill_holes_rel and fill_holes_edges must be >= 0 and finite (0 and 0 = keep every hole)");
   if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
   const double r = tool.radius;
   {
@@ -11622,11 +11858,15 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.remesh += detail::seconds_since(t);
   }
   ChartGrid grid;  // of the last chart_grid mesh made (its row directions and corner)
+  RemeshReport remesh_report;  // of the last remeshing
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
+    rm.fill_holes_perimeter = std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L);
+    if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
+    remesh_report = RemeshReport();
     grid = ChartGrid();
     if (src == MeshSource::chart_grid) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
@@ -11634,11 +11874,11 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
                                                      "fitted to it (not a disk-like patch)");
     } else if (mesh_surface) {
-      st = remesh(*mesh_surface, rm, m);
+      st = remesh(*mesh_surface, rm, m, &remesh_report);
     } else if (src == MeshSource::remesh) {
       Mesh fine;
       st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
-      if (st) st = remesh(fine, rm, m);
+      if (st) st = remesh(fine, rm, m, &remesh_report);
     } else {
       st = surface.tessellate(L, m);
     }
@@ -11791,6 +12031,24 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   }
   res.edge_length = L;
   res.source = source;
+  res.holes_filled = remesh_report.holes_filled;
+  if (source == MeshSource::remesh) {
+    // a mesh far finer than L: the skeleton's rows are too close and the path overlaps itself
+    // (expected: the area's equilateral triangles, plus about one per boundary edge)
+    const double expected = surface.area() / (std::sqrt(3.0) / 4 * L * L) + detail::boundary_length(mesh) / L;
+    if (double(mesh.num_faces()) > 2 * expected + 8) {
+      char b[400];
+      std::snprintf(b, sizeof b,
+                    "the mesh remeshed at edge L = %.4g has %d faces where its area and boundaries give about %.0f: "
+                    "parts thinner than a few L, boundary corners, short features or holes (%d closed, perimeter "
+                    "<= %.3g) hold it finer than L, and the path overlaps itself; for thin parts a smaller tool, "
+                    "else repair the mesh or close its holes (fill_holes_rel, fill_holes_edges)",
+                    L, int(mesh.num_faces()), expected, int(res.holes_filled),
+                    std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L));
+      res.warning_flags |= plan_warning_mesh_finer_than_edge;
+      res.warnings.push_back(b);
+    }
+  }
   // subdivision (timed for the record; the skeleton walks the sub-facets implicitly)
   {
     const auto t = std::chrono::steady_clock::now();

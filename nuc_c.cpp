@@ -613,6 +613,8 @@ void nuc_remesh_params_default(nuc_remesh_params* p) {
   p->corner_angle_deg = d.corner_angle_deg;
   p->project = d.project;
   p->max_faces = d.max_faces;
+  p->fill_holes_perimeter = d.fill_holes_perimeter;
+  p->corner_scale = d.corner_scale;
 }
 
 nuc_status nuc_remesh(nuc_mesh* m, const nuc_remesh_params* params, nuc_mesh* out, nuc_remesh_report* report) {
@@ -633,6 +635,8 @@ nuc_status nuc_remesh(nuc_mesh* m, const nuc_remesh_params* params, nuc_mesh* ou
     rp.corner_angle_deg = p.corner_angle_deg;
     rp.project = p.project != 0;
     rp.max_faces = size_t(std::min<uint64_t>(p.max_faces, std::numeric_limits<size_t>::max()));
+    rp.fill_holes_perimeter = p.fill_holes_perimeter;
+    rp.corner_scale = p.corner_scale;
     rp.progress = progress_of(p.progress, p.progress_user);
     nuc::Mesh result;
     nuc::RemeshReport rr;
@@ -644,6 +648,7 @@ nuc_status nuc_remesh(nuc_mesh* m, const nuc_remesh_params* params, nuc_mesh* ou
     r.feature_edges = rr.feature_edges; r.boundary_edges = rr.boundary_edges; r.polylines = rr.polylines;
     r.corners = rr.corners; r.patches = rr.patches; r.iterations = rr.iterations;
     r.splits = rr.splits; r.collapses = rr.collapses; r.flips = rr.flips;
+    r.holes_filled = rr.holes_filled;
     write_result(report, r, m->last_error, "nuc_remesh_report");
     out->mesh = std::move(result);
     if (out != m) out->last_error.clear();
@@ -1169,6 +1174,9 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->aligned_turn_penalty = d.aligned_turn_penalty;
   p->aligned_resample_every = d.aligned_resample_every;
   p->grid_adaptive_rows = d.grid_adaptive_rows ? 1 : 0;
+  p->fill_holes_rel = d.fill_holes_rel;
+  p->fill_holes_edges = d.fill_holes_edges;
+  p->corner_scale_rel = d.corner_scale_rel;
 }
 
 
@@ -1209,6 +1217,9 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.aligned_resample_every = size_t(p.aligned_resample_every);
     pp.grid_adaptive_rows = p.grid_adaptive_rows != 0;
     pp.surface_mesh_rel = p.surface_mesh_rel;
+    pp.fill_holes_rel = p.fill_holes_rel;
+    pp.fill_holes_edges = p.fill_holes_edges;
+    pp.corner_scale_rel = p.corner_scale_rel;
     if (p.optimise) {
       nuc_optimise_params op;
       if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))
@@ -1247,6 +1258,8 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     r.time_optimise = pr.timings.optimise; r.time_evaluate = pr.timings.evaluate; r.time_total = pr.timings.total;
     r.optimise_seed = pr.optimise_seed; r.eval_seed = pr.eval_seed;
     r.mesh_source = int32_t(pr.source);
+    r.holes_filled = int32_t(pr.holes_filled);
+    r.warning_flags = pr.warning_flags;
     write_result(result, r, out->last_error, "nuc_plan_result");
     if (out_skeleton) { out_skeleton->path = std::move(pr.skeleton); out_skeleton->last_error.clear(); }
     if (out_mesh) { out_mesh->mesh = std::move(pr.mesh); out_mesh->last_error.clear(); }

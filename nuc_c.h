@@ -277,12 +277,15 @@ typedef struct nuc_remesh_params {
   uint64_t max_faces;        /* budget: NUC_ERROR_BUDGET_EXCEEDED above it (20 000 000) */
   nuc_progress_fn progress;  /* may be NULL; once per iteration, stage "remesh" */
   void* progress_user;
+  double fill_holes_perimeter; /* close holes with a perimeter up to this first (mesh units): 0 = none */
+  double corner_scale;         /* turn corners at least this far apart along their polyline: 0 = all */
 } nuc_remesh_params;
 typedef struct nuc_remesh_report {
   uint32_t struct_size; /* set by the caller (sizeof) */
   int32_t input_faces, output_faces, output_vertices, feature_edges, boundary_edges, polylines, corners, patches;
   int32_t iterations;
   uint64_t splits, collapses, flips;
+  int32_t holes_filled; /* holes closed first (fill_holes_perimeter) */
 } nuc_remesh_report;
 NUC_API void nuc_remesh_params_default(nuc_remesh_params* params);
 /** Remeshes `mesh` into triangles with edges of about target_edge_length (features and
@@ -514,6 +517,10 @@ typedef struct nuc_plan_params {
   double aligned_turn_penalty;     /* 1e-3 */
   uint64_t aligned_resample_every; /* 2000 */
   int32_t grid_adaptive_rows;      /* rows per column from the column's own width: 1 */
+  /* mesh surfaces: holes with a perimeter up to max(fill_holes_rel r, fill_holes_edges L)
+   * are closed before remeshing (2 pi, 4; 0 and 0 keep them all); corners of boundaries
+   * and features kept corner_scale_rel L apart (0.5; 0 = every sharp turn) */
+  double fill_holes_rel, fill_holes_edges, corner_scale_rel;
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -529,7 +536,13 @@ typedef struct nuc_plan_result {
   double time_resolution, time_remesh, time_subdivide, time_skeleton, time_optimise, time_evaluate, time_total; /* s */
   uint64_t optimise_seed, eval_seed;
   int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid */
+  int32_t holes_filled; /* holes of the mesh closed before remeshing */
+  uint32_t warning_flags; /* NUC_PLAN_WARNING_* bits: made, but held back by the input */
 } nuc_plan_result;
+/* The remeshed mesh has over twice the faces its area and boundaries give at L: boundary
+ * corners, short features or holes hold it finer than the tool, and the path overlaps
+ * itself. Repair the mesh or close its holes (fill_holes_rel, fill_holes_edges). */
+#define NUC_PLAN_WARNING_MESH_FINER_THAN_EDGE 1u
 NUC_API void nuc_plan_params_default(nuc_plan_params* params);
 /** Plans a coverage path on `surface`: out_path gets the optimised path; `result` (may be
  *  NULL) the figures; out_skeleton and out_mesh (may be NULL) the skeleton before

@@ -453,6 +453,21 @@ struct PlanParams {
   /// Budget: surfaces larger than this many tool discs (area / (pi r^2)) are refused
   /// before any work with Code::budget_exceeded (the benchmark saddles are 80-200 discs).
   double max_tool_discs = 1e6;
+  /// Holes whose perimeter is at most max(fill_holes_rel · r, fill_holes_edges · L) are
+  /// closed before remeshing (RemeshParams::fill_holes_perimeter, which this replaces): the
+  /// tool's disc spans the first kind; the second cannot hold even fill_holes_edges edges
+  /// of length L, and such holes (scans are riddled with them) each keep a ring of small
+  /// triangles that makes the mesh far finer than L and the path overlap itself. 2π: rims
+  /// no longer than the disc's; 4: rims shorter than four edges. 0 and 0 keep every hole.
+  /// The path may then cross a closed hole (for a tool that must not, set both to 0); the
+  /// evaluation still samples the surface as it is.
+  double fill_holes_rel = 2 * 3.14159265358979323846;
+  double fill_holes_edges = 4;
+  /// RemeshParams::corner_scale, relative to L (replaces it when > 0): corners of boundaries
+  /// and features at least this far apart along them, so the zigzags of a ragged boundary
+  /// fix few vertices. 0.5: half an edge apart (1 plans the frontal bunny at a lower Cost,
+  /// 0.023 against 0.027, but with a spot covered 5 times; 0.5 keeps its Max at 3).
+  double corner_scale_rel = 0.5;
   /// Remeshing (paper Step 1); its target edge length is set by the plan. A MeshSurface is
   /// always remeshed from its own mesh. Other surfaces are remeshed from their
   /// tessellation at edge min(L/4, r/5) (isotropic in 3-D: the saddles' own tessellation
@@ -477,6 +492,16 @@ struct PlanTimings {
   double resolution = 0, remesh = 0, subdivide = 0, skeleton = 0, optimise = 0, evaluate = 0, total = 0;
 };
 
+/// Bits of PlanResult::warning_flags: the plan is made, but something in the input keeps it
+/// from being as good as it should (PlanResult::warnings says what, in words).
+enum PlanWarning : uint32_t {
+  /// The remeshed mesh has far more faces (over twice) than its edge length L gives on its
+  /// area and boundaries: parts thinner than a few L (a tool too large for them), boundary
+  /// corners, short features or small holes hold it finer than L, and the path overlaps
+  /// itself. A smaller tool, or repair the mesh and close its holes (fill_holes_rel).
+  plan_warning_mesh_finer_than_edge = 1u,
+};
+
 struct PlanResult {
   Path path;                 ///< the optimised path (surface normals)
   Path skeleton;             ///< the coverage skeleton before optimisation
@@ -491,6 +516,9 @@ struct PlanResult {
   OptimiseReport optimise;
   PlanTimings timings;
   uint64_t optimise_seed = 0, eval_seed = 0;  ///< the derived seeds used
+  Index holes_filled = 0;    ///< holes of the mesh closed before remeshing (fill_holes_rel)
+  uint32_t warning_flags = 0;         ///< PlanWarning bits
+  std::vector<std::string> warnings;  ///< one sentence per warning, naming the figures
 };
 
 /// surface -> mesh at edge L (remesh(), see PlanParams::remesh) -> coverage skeleton
@@ -1427,6 +1455,28 @@ uint64_t plan_optimise_seed(uint64_t seed) { return detail::mix_seed(seed, 1); }
 uint64_t plan_eval_seed(uint64_t seed) { return detail::mix_seed(seed, 2); }
 uint64_t plan_search_seed(uint64_t seed) { return detail::mix_seed(seed, 3); }
 
+namespace detail {
+// Total length of the edges of m used by one face only (open boundaries).
+inline double boundary_length(const Mesh& m) {
+  std::vector<uint64_t> keys;
+  keys.reserve(m.face_indices.size());
+  for (Index f = 0; f < m.num_faces(); ++f)
+    for (Index i = 0, n = m.face_size(f); i < n; ++i) {
+      const uint32_t a = uint32_t(m.face_vertex(f, i)), b = uint32_t(m.face_vertex(f, (i + 1) % n));
+      keys.push_back((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
+    }
+  std::sort(keys.begin(), keys.end());
+  double len = 0;
+  for (size_t i = 0; i < keys.size();) {
+    size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    if (j - i == 1) len += (m.positions[Index(keys[i] >> 32)] - m.positions[Index(keys[i] & 0xffffffffu)]).norm();
+    i = j;
+  }
+  return len;
+}
+}  // namespace detail
+
 Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res) {
   res = PlanResult();
   const auto t0 = std::chrono::steady_clock::now();
@@ -1445,6 +1495,11 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
   if (!(prm.aligned_turn_penalty >= 0) || !std::isfinite(prm.aligned_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
+  if (!(prm.corner_scale_rel >= 0) || !std::isfinite(prm.corner_scale_rel))
+    return error(Code::invalid_argument, "plan: corner_scale_rel must be >= 0 and finite");
+  if (!(prm.fill_holes_rel >= 0) || !std::isfinite(prm.fill_holes_rel) || !(prm.fill_holes_edges >= 0) ||
+      !std::isfinite(prm.fill_holes_edges))
+    return error(Code::invalid_argument, "plan: fill_holes_rel and fill_holes_edges must be >= 0 and finite (0 and 0 = keep every hole)");
   if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
   const double r = tool.radius;
   {
@@ -1481,11 +1536,15 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.remesh += detail::seconds_since(t);
   }
   ChartGrid grid;  // of the last chart_grid mesh made (its row directions and corner)
+  RemeshReport remesh_report;  // of the last remeshing
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
+    rm.fill_holes_perimeter = std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L);
+    if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
+    remesh_report = RemeshReport();
     grid = ChartGrid();
     if (src == MeshSource::chart_grid) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
@@ -1493,11 +1552,11 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
                                                      "fitted to it (not a disk-like patch)");
     } else if (mesh_surface) {
-      st = remesh(*mesh_surface, rm, m);
+      st = remesh(*mesh_surface, rm, m, &remesh_report);
     } else if (src == MeshSource::remesh) {
       Mesh fine;
       st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
-      if (st) st = remesh(fine, rm, m);
+      if (st) st = remesh(fine, rm, m, &remesh_report);
     } else {
       st = surface.tessellate(L, m);
     }
@@ -1650,6 +1709,24 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   }
   res.edge_length = L;
   res.source = source;
+  res.holes_filled = remesh_report.holes_filled;
+  if (source == MeshSource::remesh) {
+    // a mesh far finer than L: the skeleton's rows are too close and the path overlaps itself
+    // (expected: the area's equilateral triangles, plus about one per boundary edge)
+    const double expected = surface.area() / (std::sqrt(3.0) / 4 * L * L) + detail::boundary_length(mesh) / L;
+    if (double(mesh.num_faces()) > 2 * expected + 8) {
+      char b[400];
+      std::snprintf(b, sizeof b,
+                    "the mesh remeshed at edge L = %.4g has %d faces where its area and boundaries give about %.0f: "
+                    "parts thinner than a few L, boundary corners, short features or holes (%d closed, perimeter "
+                    "<= %.3g) hold it finer than L, and the path overlaps itself; for thin parts a smaller tool, "
+                    "else repair the mesh or close its holes (fill_holes_rel, fill_holes_edges)",
+                    L, int(mesh.num_faces()), expected, int(res.holes_filled),
+                    std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L));
+      res.warning_flags |= plan_warning_mesh_finer_than_edge;
+      res.warnings.push_back(b);
+    }
+  }
   // subdivision (timed for the record; the skeleton walks the sub-facets implicitly)
   {
     const auto t = std::chrono::steady_clock::now();

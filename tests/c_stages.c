@@ -283,6 +283,17 @@ static void test_remesh(void) {
   CHECK(q.hausdorff_mesh_to_ref < 0.05);
   CHECK(nuc_mesh_quality_compute(out, 0.03, NULL, 0, &q) == NUC_OK);
   CHECK(isnan(q.hausdorff_mesh_to_ref));
+  /* closing holes of any size: this saddle has none, and its rim (a component's longest
+   * loop) is never closed; a bad corner_scale is refused */
+  rp.fill_holes_perimeter = 1e9;
+  rp.corner_scale = 0.03;
+  CHECK(nuc_remesh(in, &rp, out, &rep) == NUC_OK);
+  CHECK(rep.holes_filled == 0 && rep.boundary_edges > 0);
+  rp.corner_scale = -1;
+  CHECK(nuc_remesh(in, &rp, out, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strstr(nuc_mesh_last_error(in), "corner_scale") != NULL);
+  rp.fill_holes_perimeter = 0;
+  rp.corner_scale = 0;
   /* cancel at the first progress call: NUC_ERROR_CANCELLED, the output left as it was */
   {
     const size_t faces = nuc_mesh_face_count(out);
@@ -485,6 +496,8 @@ static void test_plan(void) {
   free(w1);
   free(w2);
   CHECK(r.mesh_source == 0); /* remeshed */
+  CHECK(r.holes_filled == 0 && r.warning_flags == 0);
+  CHECK(pp.fill_holes_edges == 4 && pp.corner_scale_rel == 0.5);
   /* strategy aligned on a charted surface: a chart grid of quads (pentagons where the row
    * count changes), so 4 or 5 sub-facets a face; the turn penalty in the optimiser */
   pp.strategy = NUC_STRATEGY_ALIGNED;

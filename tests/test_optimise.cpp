@@ -607,6 +607,7 @@ TEST_CASE("plan_path: user meshes (closed, genus 1, holes)") {
     REQUIRE(MeshSurface::create(m, s).ok());
     PlanParams pp;
     pp.edge_length = 0.04;
+    pp.fill_holes_rel = pp.fill_holes_edges = 0;  // the holes stay open (closing: the next test)
     pp.optimise = small_budget(3000);
     pp.eval_samples = 5000;
     PlanResult res;
@@ -615,6 +616,57 @@ TEST_CASE("plan_path: user meshes (closed, genus 1, holes)") {
     CHECK(res.eval.samples == 5000);
     CHECK(res.eval.cost <= res.skeleton_eval.cost + 0.02);
   }
+}
+
+TEST_CASE("plan_path: holes below the tool's size are closed; a mesh held finer than L is a warning") {
+  // a gentle saddle 0.3 x 0.3 in 24 x 24 cells with 36 one-cell holes (perimeter 0.05) and
+  // its rim a sawtooth (every rim vertex a sharp turn): left as they are, the holes and
+  // the teeth fix so many vertices that the mesh cannot get near L
+  const Mesh g = nuctest::grid(24, 24, 0.3, 0.3, true, [](double x, double y) { return 0.3 * (x * x - y * y); });
+  Mesh m;
+  m.positions = g.positions;
+  int holes = 0;
+  for (Index f = 0; f < g.num_faces(); ++f) {
+    const int cell = int(f / 2), i = cell % 24, j = cell / 24;
+    const bool hole = i % 4 == 2 && j % 4 == 2;
+    holes += hole && f % 2 == 0;
+    if (!hole) m.add_face(g.face_begin(f), g.face_size(f));
+  }
+  REQUIRE(holes == 36);
+  for (int i = 1; i < 24; i += 2) {  // teeth on two sides, 0.004 out
+    m.positions[Index(i)].y() -= 0.004;
+    m.positions[Index(24 * 25 + i)].y() += 0.004;
+  }
+  std::unique_ptr<MeshSurface> s;
+  REQUIRE(MeshSurface::create(m, s).ok());
+  PlanParams pp;
+  pp.edge_length = 0.07;
+  pp.optimise = small_budget(2000);
+  pp.eval_samples = 5000;
+  PlanResult kept, closed;
+  pp.fill_holes_rel = pp.fill_holes_edges = pp.corner_scale_rel = 0;
+  REQUIRE(plan_path(*s, pp, kept).ok());
+  pp.fill_holes_rel = 2 * 3.14159265358979323846;
+  pp.fill_holes_edges = 4;
+  pp.corner_scale_rel = 1;
+  REQUIRE(plan_path(*s, pp, closed).ok());
+  const double expected = 0.09 / (std::sqrt(3.0) / 4 * 0.07 * 0.07);
+  INFO("faces kept " << kept.mesh.num_faces() << ", closed " << closed.mesh.num_faces() << ", area gives " << expected);
+  CHECK(kept.holes_filled == 0);
+  CHECK((kept.warning_flags & plan_warning_mesh_finer_than_edge) != 0);
+  REQUIRE(kept.warnings.size() == 1);
+  CHECK(kept.warnings[0].find("faces") != std::string::npos);
+  CHECK(closed.holes_filled == 36);
+  CHECK(closed.warning_flags == 0);
+  CHECK(closed.warnings.empty());
+  CHECK(closed.mesh.num_faces() < 0.5 * kept.mesh.num_faces());
+  Adjacency adj;
+  REQUIRE(build_adjacency(closed.mesh, adj).ok());
+  CHECK(compute_topology(closed.mesh, adj).boundary_loops == 1);
+  // the path on the closed mesh covers the surface (as it is, holes and all) better
+  CHECK(closed.eval.cost < kept.eval.cost);
+  pp.fill_holes_edges = -1;
+  CHECK(plan_path(*s, pp, closed).code == Code::invalid_argument);
 }
 
 }  // TEST_SUITE

@@ -434,6 +434,133 @@ TEST_CASE("remesh: a target about the size of the holes still keeps loops and co
   remesh_and_check(in, 0.2, e);
 }
 
+// A flat plate [0,1]^2 of 40 x 40 cells (triangles) with holes cut out: `small` single
+// cells (perimeter 0.1), `medium` 2 x 2 blocks (0.2) and one 6 x 6 block (0.6).
+Mesh holed_plate(int small, int medium) {
+  const Mesh g = nuctest::flat_grid(40, 40);
+  std::vector<char> cut(size_t(40 * 40), 0);
+  for (int k = 0; k < small; ++k) cut[size_t((4 + 6 * k) + 40 * 4)] = 1;
+  for (int k = 0; k < medium; ++k)
+    for (int di = 0; di < 2; ++di)
+      for (int dj = 0; dj < 2; ++dj) cut[size_t((4 + 8 * k + di) + 40 * (12 + dj))] = 1;
+  for (int di = 0; di < 6; ++di)
+    for (int dj = 0; dj < 6; ++dj) cut[size_t((20 + di) + 40 * (24 + dj))] = 1;
+  Mesh m;
+  m.positions = g.positions;
+  for (Index f = 0; f < g.num_faces(); ++f)
+    if (!cut[size_t(f / 2)]) m.add_face(g.face_begin(f), g.face_size(f));
+  return m;
+}
+
+TEST_CASE("remesh: fill_holes_perimeter closes the holes up to that perimeter, and only those") {
+  const Mesh in = holed_plate(5, 3);
+  REQUIRE(topology_of(in).boundary_loops == 1 + 5 + 3 + 1);
+  const Mesh copy = in;
+  RemeshParams p;
+  p.target_edge_length = 0.08;
+  Mesh out;
+  nuc::RemeshReport rep;
+  // perimeters 0.1, 0.2, 0.6: 0.25 closes the 8 smaller ones
+  p.fill_holes_perimeter = 0.25;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  CHECK(rep.holes_filled == 8);
+  nuc::Topology t = topology_of(out);
+  CHECK(t.boundary_loops == 2);
+  CHECK(t.components == 1);
+  CHECK(t.genus == 0);
+  CHECK(in.positions == copy.positions);
+  CHECK(in.face_indices == copy.face_indices);
+  // the output covers the closed holes: nearly the plate's area less the big hole's
+  CHECK(out.area() == doctest::Approx(1.0 - 0.15 * 0.15).epsilon(0.01));
+  const MeshQuality q = nuc::mesh_quality(out, 0.08);
+  CHECK(q.in_band >= 0.85);
+  CHECK(q.min_angle_deg >= 20);
+  // any perimeter: every hole, but never the plate's own rim (its longest loop)
+  p.fill_holes_perimeter = 1e9;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  CHECK(rep.holes_filled == 9);
+  CHECK(topology_of(out).boundary_loops == 1);
+  CHECK(out.area() == doctest::Approx(1.0).epsilon(0.01));
+  // 0 keeps every hole
+  p.fill_holes_perimeter = 0;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  CHECK(rep.holes_filled == 0);
+  CHECK(topology_of(out).boundary_loops == 10);
+  // bad values are named
+  for (double bad : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    p.fill_holes_perimeter = bad;
+    const Status st = nuc::remesh(in, p, out);
+    CHECK(st.code == Code::invalid_argument);
+    CHECK(st.message.find("fill_holes_perimeter") != std::string::npos);
+  }
+}
+
+TEST_CASE("remesh: a closed hole's fan makes no feature, even where its rim is sharp") {
+  // a cone of slope 70 degrees cut off at r = 0.2: the fan closing the top is flat, 70
+  // degrees off the faces around it, which the feature test (60) would otherwise keep
+  Mesh m;
+  const int nr = 12, ns = 32;
+  const double slope = std::tan(70 * kPi / 180);
+  for (int i = 0; i <= nr; ++i)
+    for (int j = 0; j < ns; ++j) {
+      const double r = 0.2 + 0.8 * i / nr, a = 2 * kPi * j / ns;
+      m.add_vertex(Vec3(r * std::cos(a), r * std::sin(a), slope * (1 - r)));
+    }
+  auto id = [&](int i, int j) { return Index(i * ns + (j % ns)); };
+  for (int i = 0; i < nr; ++i)
+    for (int j = 0; j < ns; ++j) m.add_face({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  REQUIRE(topology_of(m).boundary_loops == 2);
+  RemeshParams p;
+  p.target_edge_length = 0.15;
+  p.fill_holes_perimeter = 2.0;  // the top rim is 1.26 long, the base 6.28
+  Mesh out;
+  nuc::RemeshReport rep;
+  REQUIRE(nuc::remesh(m, p, out, &rep).ok());
+  CHECK(rep.holes_filled == 1);
+  CHECK(rep.feature_edges == 0);
+  CHECK(rep.patches == 1);
+  const nuc::Topology t = topology_of(out);
+  CHECK(t.boundary_loops == 1);
+  CHECK(t.genus == 0);
+}
+
+TEST_CASE("remesh: corner_scale keeps corners an edge apart on a ragged boundary") {
+  // a plate whose bottom edge is a sawtooth (60 teeth turning by about 80 degrees each):
+  // every tooth is a corner, and fixed corners 1/60 apart force edges far below L
+  Mesh in = nuctest::flat_grid(60, 60);
+  for (int i = 1; i < 60; i += 2) in.positions[Index(i)].y() = -0.012;
+  const double L = 0.1;
+  RemeshParams p;
+  p.target_edge_length = L;
+  Mesh plain, scaled;
+  nuc::RemeshReport rp, rs;
+  REQUIRE(nuc::remesh(in, p, plain, &rp).ok());
+  p.corner_scale = L;
+  REQUIRE(nuc::remesh(in, p, scaled, &rs).ok());
+  // the same plate with a straight edge
+  Mesh straight;
+  p.corner_scale = 0;
+  REQUIRE(nuc::remesh(nuctest::flat_grid(60, 60), p, straight).ok());
+  INFO("corners " << rp.corners << " -> " << rs.corners << ", faces " << plain.num_faces() << " -> " << scaled.num_faces()
+                  << " (straight edge: " << straight.num_faces() << ")");
+  CHECK(rp.corners >= 30);
+  CHECK(rs.corners <= 4 + 11);
+  CHECK(plain.num_faces() > 1.1 * straight.num_faces());
+  CHECK(scaled.num_faces() < 1.05 * straight.num_faces());
+  // the plate's own corners are kept: exactly at the top, within a tooth at the bottom
+  // (where the first tooth turns about as much at the scale of L as the corner itself)
+  for (const Vec3& c : {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0)}) {
+    double nearest = 1;
+    for (const Vec3& q : scaled.positions) nearest = std::min(nearest, (q - c).norm());
+    CHECK_MESSAGE(nearest <= (c.y() > 0 ? 1e-12 : 0.025), "corner " << c.transpose() << ": nearest output vertex " << nearest);
+  }
+  const MeshQuality q = nuc::mesh_quality(scaled, L);
+  CHECK(q.in_band >= 0.85);
+  CHECK(topology_of(scaled).boundary_loops == 1);
+  p.corner_scale = -1;
+  CHECK(nuc::remesh(in, p, scaled).code == Code::invalid_argument);
+}
+
 TEST_CASE("remesh: cube keeps its 12 sharp edges and 8 corners") {
   const Mesh in = cube(6);
   Expect e;

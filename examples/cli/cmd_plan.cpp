@@ -75,7 +75,7 @@ int cmd_plan(const Args& args) {
   const char* usage =
       "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate|chart-grid]\n"
       "                [--strategy S] [--iterations N | --time S] [--seed S] [--samples N]\n"
-      "                [--round K] -o OUTDIR\n"
+      "                [--round K] [--keep-holes] [--corner-scale K] -o OUTDIR\n"
       "  Plans a non-revisiting uniform coverage path on SURFACE (a mesh file or a built-in\n"
       "  name, see nuc surface --list; default saddle-middle) for a tool of radius R and\n"
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
@@ -91,7 +91,10 @@ int cmd_plan(const Args& args) {
       "  budget; --time S stops the optimiser after S seconds instead (not deterministic).\n"
       "  Writes OUTDIR/path.csv, skeleton.csv, remeshed.ply, surface.ply, coverage.ply\n"
       "  (samples coloured by count: red 0, grey 1, blue 2, dark blue 3+) and metrics.json\n"
-      "  (the keys of nuc eval --json, plus parameters, seeds and stage timings).\n";
+      "  (the keys of nuc eval --json, plus parameters, seeds and stage timings).\n"
+      "  A mesh's holes with a perimeter up to max(2 pi r, 4 L) are closed before remeshing\n"
+      "  (--keep-holes: none), and boundary corners kept K L apart (--corner-scale, default\n"
+      "  0.5; 0 = every sharp turn); a mesh that stays far finer than L is reported as a warning.\n";
   if (wants_help(args)) { std::fputs(usage, stdout); return 0; }
   std::string surface_arg = "saddle-middle", outdir;
   bool have_surface = false, fixed_edge = false, use_time = false;
@@ -150,6 +153,12 @@ int cmd_plan(const Args& args) {
       if (!value(v) || !parse_u64("plan", a, v, k)) return 2;
       if (k > 4) return fail("plan", "--round expects 0 to 4 rounds", 2);
       pp.optimise.round_corners = int(k);
+    } else if (a == "--keep-holes") {
+      pp.fill_holes_rel = pp.fill_holes_edges = 0;
+    } else if (a == "--corner-scale") {
+      if (!value(v)) return fail("plan", "--corner-scale needs a value", 2);
+      if (!parse_double("plan", a, v, pp.corner_scale_rel)) return 2;
+      if (!(pp.corner_scale_rel >= 0)) return fail("plan", "--corner-scale expects a number >= 0 (edges)", 2);
     } else if (!a.empty() && a[0] == '-' && a.size() > 1) {
       return fail("plan", "unknown option " + a + "\n" + usage, 2);
     } else if (!have_surface) {
@@ -218,7 +227,12 @@ int cmd_plan(const Args& args) {
          ", \"strategy\": \"" + nuc::strategy_name(pp.strategy) + "\", \"iterations\": " +
          (use_time ? std::string("null") : std::to_string(res.optimise.proposals)) +
          ", \"time_limit\": " + (use_time ? num(seconds) : std::string("null")) +
+         ", \"fill_holes_rel\": " + num(pp.fill_holes_rel) + ", \"fill_holes_edges\": " + num(pp.fill_holes_edges) +
+         ", \"corner_scale_rel\": " + num(pp.corner_scale_rel) +
          ", \"eval_samples\": " + std::to_string(pp.eval_samples) + ", \"deterministic\": " + (use_time ? "false" : "true") + "}";
+    j += ", \"holes_filled\": " + std::to_string(res.holes_filled) + ", \"warnings\": [";
+    for (size_t i = 0; i < res.warnings.size(); ++i) j += std::string(i ? ", " : "") + "\"" + json_escape(res.warnings[i]) + "\"";
+    j += "]";
     j += ", \"seed\": " + std::to_string(pp.seed) + ", \"seeds\": {\"optimise\": " + std::to_string(res.optimise_seed) +
          ", \"eval\": " + std::to_string(res.eval_seed) + "}";
     j += ", \"timings\": {\"resolution\": " + num(t.resolution) + ", \"remesh\": " + num(t.remesh) +
@@ -260,6 +274,12 @@ int cmd_plan(const Args& args) {
               t.resolution, t.remesh, t.subdivide, t.skeleton, t.optimise, t.evaluate, t.total);
   std::printf("wrote %spath.csv, skeleton.csv, remeshed.ply, %scoverage.ply, metrics.json\n", dir.c_str(),
               res.surface_mesh.empty() ? "" : "surface.ply, ");
+  if (res.holes_filled > 0)
+    std::fprintf(stderr, "note: closed %d hole%s of perimeter <= %.4g (the larger of %.3g r and %.3g L) before remeshing\n",
+                 int(res.holes_filled), res.holes_filled == 1 ? "" : "s",
+                 std::max(pp.fill_holes_rel * pp.tool.radius, pp.fill_holes_edges * res.edge_length), pp.fill_holes_rel,
+                 pp.fill_holes_edges);
+  for (const std::string& w : res.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return 0;
 }
 }  // namespace cli

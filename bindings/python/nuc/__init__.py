@@ -848,13 +848,15 @@ if _has("nuc_remesh"):
     class _RemeshParams(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("target_edge_length", _dbl), ("iterations", _i32),
                     ("feature_angle_deg", _dbl), ("corner_angle_deg", _dbl), ("project", _i32),
-                    ("max_faces", ctypes.c_uint64), ("progress", _PROGRESS), ("progress_user", _vp)]
+                    ("max_faces", ctypes.c_uint64), ("progress", _PROGRESS), ("progress_user", _vp),
+                    ("fill_holes_perimeter", _dbl), ("corner_scale", _dbl)]
 
     class _RemeshReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("input_faces", _i32), ("output_faces", _i32),
                     ("output_vertices", _i32), ("feature_edges", _i32), ("boundary_edges", _i32),
                     ("polylines", _i32), ("corners", _i32), ("patches", _i32), ("iterations", _i32),
-                    ("splits", ctypes.c_uint64), ("collapses", ctypes.c_uint64), ("flips", ctypes.c_uint64)]
+                    ("splits", ctypes.c_uint64), ("collapses", ctypes.c_uint64), ("flips", ctypes.c_uint64),
+                    ("holes_filled", _i32)]
 
     class _MeshQuality(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("vertices", _i32), ("faces", _i32), ("edges", _i32),
@@ -871,7 +873,7 @@ if _has("nuc_remesh"):
     def _remesh(self, target_edge_length, progress=None, **options):
         """Isotropic remeshing (paper Step 1): a new triangle Mesh with edges of about
         target_edge_length. Options: iterations, feature_angle_deg, corner_angle_deg,
-        project, max_faces. progress(stage, fraction) returning True cancels (raises
+        project, max_faces, fill_holes_perimeter, corner_scale. progress(stage, fraction) returning True cancels (raises
         Cancelled). The new mesh gets `remesh_report` (a dict)."""
         p = _RemeshParams()
         _lib.nuc_remesh_params_default(ctypes.byref(p))
@@ -1015,7 +1017,8 @@ if _has("nuc_plan"):
                     ("optimise", _P(_OptimiseParams)), ("remesh", _P(_RemeshParams)),
                     ("progress", _PROGRESS), ("progress_user", _vp), ("aligned_grid", _i32),
                     ("aligned_turn_penalty", _dbl), ("aligned_resample_every", ctypes.c_uint64),
-                    ("grid_adaptive_rows", _i32)]
+                    ("grid_adaptive_rows", _i32), ("fill_holes_rel", _dbl), ("fill_holes_edges", _dbl),
+                    ("corner_scale_rel", _dbl)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1028,7 +1031,8 @@ if _has("nuc_plan"):
                     ("optimise_cost_after", _dbl), ("time_resolution", _dbl), ("time_remesh", _dbl),
                     ("time_subdivide", _dbl), ("time_skeleton", _dbl), ("time_optimise", _dbl),
                     ("time_evaluate", _dbl), ("time_total", _dbl), ("optimise_seed", ctypes.c_uint64),
-                    ("eval_seed", ctypes.c_uint64), ("mesh_source", _i32)]
+                    ("eval_seed", ctypes.c_uint64), ("mesh_source", _i32), ("holes_filled", _i32),
+                    ("warning_flags", _u32)]
 
     _fn("nuc_plan_params_default", None, _P(_PlanParams))
     _fn("nuc_plan", _c_int, _SURF, _P(_PlanParams), _PATH, _P(_PlanResult), _PATH, _MESH)
@@ -1043,7 +1047,9 @@ if _has("nuc_plan"):
         optimise: a dict of optimiser options (iterations, samples, ...). Other options:
         eval_samples, resolution_min_rel, resolution_max_rel, resolution_bisection_steps,
         resolution_finer, resolution_samples, resolution_rel_step, resolution_trial_fraction,
-        aligned_grid, aligned_turn_penalty, aligned_resample_every, grid_adaptive_rows
+        aligned_grid, aligned_turn_penalty, aligned_resample_every, grid_adaptive_rows,
+        fill_holes_rel, fill_holes_edges, corner_scale_rel (result["holes_filled"],
+        result["warning_flags"]: 1 = the mesh stayed far finer than L),
         (strategy "aligned" on a charted surface walks a chart grid: result["mesh_source"] 2).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""
         if strategy not in _STRATEGIES:

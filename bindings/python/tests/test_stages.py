@@ -183,6 +183,20 @@ class RemeshTests(unittest.TestCase):
         with self.assertRaises(nuc.BudgetExceeded):
             m.remesh(1e-6)
 
+    def test_fill_holes(self):
+        # a 6 x 6 plate of unit cells with the cell (2, 2) left out: a hole of perimeter 4
+        v = [(i, j, 0.0) for j in range(7) for i in range(7)]
+        f = [(j * 7 + i, j * 7 + i + 1, j * 7 + i + 8, j * 7 + i + 7)
+             for j in range(6) for i in range(6) if (i, j) != (2, 2)]
+        m = nuc.Mesh(v, f)
+        self.assertEqual(m.topology().boundary_loops, 2)
+        kept = m.remesh(1.0)
+        self.assertEqual((kept.remesh_report["holes_filled"], kept.topology().boundary_loops), (0, 2))
+        closed = m.remesh(1.0, fill_holes_perimeter=4.5, corner_scale=1.0)
+        self.assertEqual((closed.remesh_report["holes_filled"], closed.topology().boundary_loops), (1, 1))
+        with self.assertRaises(nuc.InvalidArgument):
+            m.remesh(1.0, fill_holes_perimeter=-1)
+
 
 @unittest.skipUnless(HAVE_SURFACES and hasattr(nuc.Surface, "fit_bspline"), "library without B-spline fitting")
 class BSplineTests(unittest.TestCase):
