@@ -543,7 +543,11 @@ struct RemeshReport {
 /// patch that the output misses by more than 0.5 L (tips and soft creases cut off by
 /// chords) get an output vertex of their own, which stays put from then on (an edge split
 /// or a move of a free vertex, whichever leaves the larger smallest angle there, at least
-/// 25 degrees; no face turns by 80 degrees or more); then a clean-up works on the few triangles left
+/// 25 degrees; no face turns by 80 degrees or more), and those missed by more than L/6 (a chord
+/// across a tight fillet) get a free vertex moved onto them or towards them where its fan
+/// keeps its angles (35 degrees) and length band and no gap opens elsewhere; a triangle whose
+/// two polyline edges meet at less than 25 degrees gets one of them split where that widens
+/// the angle between the chords; then a clean-up works on the few triangles left
 /// with angles below 35 degrees: it collapses their short edges, flips them and moves
 /// their vertices (polyline vertices along their lines) where that raises the smallest
 /// angle and changes the shape by at most 0.05 L (flips of bent pairs: 0.08 L).
@@ -4641,7 +4645,7 @@ class Remesher {
   Vec3 project_walk(const Vec3& q, Index& t) {
     Vec3 bc;
     const Index* c = &in_corner[3 * t];
-    Vec3 best = closest_point_on_triangle(q, in_pts[c[0]], in_pts[c[1]], in_pts[c[2]], &bc);
+    Vec3 best = closest_on_tri(q, in_pts[c[0]], in_pts[c[1]], in_pts[c[2]], bc.data());
     double d2 = (best - q).squaredNorm();
     for (int step = 0; step < 48; ++step) {
       const int zeros = (bc[0] == 0) + (bc[1] == 0) + (bc[2] == 0);
@@ -4653,7 +4657,7 @@ class Remesher {
         if (u == kNone || u == t) return;
         const Index* cu = &in_corner[3 * u];
         Vec3 b;
-        const Vec3 p = closest_point_on_triangle(q, in_pts[cu[0]], in_pts[cu[1]], in_pts[cu[2]], &b);
+        const Vec3 p = closest_on_tri(q, in_pts[cu[0]], in_pts[cu[1]], in_pts[cu[2]], b.data());
         const double e2 = (p - q).squaredNorm();
         if (e2 < next_d2 || (e2 == next_d2 && next != kNone && u < next)) { next = u; next_p = p; next_bc = b; next_d2 = e2; }
       };
@@ -4904,6 +4908,56 @@ class Remesher {
 
   // Squared sine of the smallest angle of triangle (a, b, c): the smallest angle faces the
   // shortest edge, so sin^2 = |cross|^2 / (product of the two longer squared edges).
+  // Closest point to p on triangle abc and its barycentric coordinates: the case analysis
+  // of closest_point_on_triangle, written on plain doubles (at -O2 the Eigen expressions
+  // there stay out-of-line calls, and far_pass runs this tens of thousands of times).
+  static Vec3 closest_on_tri(const Vec3& p_, const Vec3& a_, const Vec3& b_, const Vec3& c_, double* bary) {
+    const double* p = p_.data();
+    const double* a = a_.data();
+    const double* b = b_.data();
+    const double* c = c_.data();
+    const double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ac[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
+    auto out = [&](double u, double v, double w) {
+      if (bary) { bary[0] = u; bary[1] = v; bary[2] = w; }
+      return Vec3(u * a[0] + v * b[0] + w * c[0], u * a[1] + v * b[1] + w * c[1], u * a[2] + v * b[2] + w * c[2]);
+    };
+    const double ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return out(1, 0, 0);
+    const double bp[3] = {p[0] - b[0], p[1] - b[1], p[2] - b[2]};
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return out(0, 1, 0);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+      const double v = d1 / (d1 - d3);
+      return out(1 - v, v, 0);
+    }
+    const double cp[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return out(0, 0, 1);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+      const double w = d2 / (d2 - d6);
+      return out(1 - w, 0, w);
+    }
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+      const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+      return out(0, 1 - w, w);
+    }
+    const double sum = va + vb + vc;
+    if (!(std::abs(sum) > 0)) return out(1, 0, 0);  // degenerate triangle
+    const double denom = 1.0 / sum;
+    const double v = vb * denom, w = vc * denom;
+    return out(1 - v - w, v, w);
+  }
+  // Squared distance from p to triangle abc.
+  static double tri_dist2(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 q = closest_on_tri(p, a, b, c, nullptr);
+    const double dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
+    return dx * dx + dy * dy + dz * dz;
+  }
   static double min_sin2(const Vec3& a, const Vec3& b, const Vec3& c) {
     const double e0 = (b - c).squaredNorm(), e1 = (c - a).squaredNorm(), e2 = (a - b).squaredNorm();
     const double cr = (b - a).cross(c - a).squaredNorm();
@@ -5312,6 +5366,71 @@ class Remesher {
     }
     compact();
   }
+  // Before the clean-up: a triangle whose two polyline edges meet at an angle below
+  // kFlipAngle has that angle between two chords, which no flip, collapse or free-vertex
+  // move of the clean-up changes. Where the polylines curve away from the chord near the
+  // shared vertex (the input's sector is wider), splitting one of the two edges at a
+  // point of its line brings the chord closer to the line's tangent there: done, the
+  // longer edge first, when the edge is at least 0.8 L and the new triangles' smallest
+  // angle beats the old pair's by about a tenth (sin^2 by 1.2).
+  void sector_split_pass() {
+    const double s_bad = std::pow(std::sin(kFlipAngle), 2);
+    const Index nf = num_faces();
+    for (Index f = 0; f < nf; ++f) {
+      if (face_dead(f)) continue;
+      for (int k = 0; k < 3; ++k) {
+        const Index h_in = 3 * f + k, h_out = nxt(h_in);  // into and out of the shared vertex
+        if (hline[h_in] == kNone || hline[h_out] == kNone) continue;
+        const Index v = corner[h_out];
+        const Vec3& pv = P[v];
+        const Vec3 u = P[to(h_out)] - pv, w = P[corner[h_in]] - pv;
+        const double c2 = u.cross(w).squaredNorm() / (u.squaredNorm() * w.squaredNorm());
+        if (!(u.dot(w) > 0 && c2 < s_bad)) continue;
+        Index hs[2] = {h_out, h_in};
+        if ((P[corner[h_in]] - pv).squaredNorm() > u.squaredNorm()) std::swap(hs[0], hs[1]);
+        for (const Index h : hs) {
+          double t = 0;
+          if (!((P[corner[h]] - P[to(h)]).squaredNorm() >= low2) || !sector_split_gains(h, t)) continue;
+          const Index line = hline[h];
+          split(h);
+          const Index m = Index(P.size()) - 1;
+          vt[m] = t;
+          P[m] = line_eval(line, t);
+          break;
+        }
+        break;
+      }
+    }
+  }
+  // Whether splitting polyline edge h at a point of the line between its ends raises the
+  // smallest angle of its one or two faces by the margin above; t_best gets the parameter
+  // (the midpoint, or 0.35 / 0.65 / 0.25 / 0.75 of the way: the clean-up would slide it).
+  bool sector_split_gains(Index h, double& t_best) {
+    const Index o = opp[h];
+    const Index a = corner[h], b = to(h), c = corner[prv(h)], d = o == kNone ? kNone : corner[prv(o)];
+    const Index line = hline[h];
+    const Index ref = (vflag[a] & kCorner) ? b : a;
+    const double tr = (vflag[ref] & kCorner) ? 0.5 * lines[line].length : vt[ref];
+    const double ta = param_on(a, line, tr), tb = param_on(b, line, ta);
+    double q_old = min_sin2(P[a], P[b], P[c]);
+    if (d != kNone) q_old = std::min(q_old, min_sin2(P[b], P[a], P[d]));
+    const Vec3 n0 = (P[b] - P[a]).cross(P[c] - P[a]);
+    const Vec3 n1 = d == kNone ? Vec3::Zero() : Vec3((P[a] - P[b]).cross(P[d] - P[b]));
+    double q_best = 1.2 * q_old;
+    bool found = false;
+    for (const double f : {0.5, 0.35, 0.65, 0.25, 0.75}) {
+      const double t = ta + f * (tb - ta);
+      const Vec3 m = line_eval(line, wrap(line, t));
+      double q = std::min(min_sin2(P[a], m, P[c]), min_sin2(m, P[b], P[c]));
+      bool ok = n0.dot((m - P[a]).cross(P[c] - P[a])) > 0 && n0.dot((P[b] - m).cross(P[c] - m)) > 0;
+      if (d != kNone) {
+        q = std::min({q, min_sin2(P[b], m, P[d]), min_sin2(m, P[a], P[d])});
+        ok = ok && n1.dot((m - P[b]).cross(P[d] - P[b])) > 0 && n1.dot((P[a] - m).cross(P[d] - m)) > 0;
+      }
+      if (ok && q > q_best) { q_best = q; t_best = wrap(line, t); found = true; }
+    }
+    return found;
+  }
   // Before the clean-up: where the input bends sharply at the scale of L (a tip, a crease
   // below the feature angle, a thin part), the chords of the output cut its vertices off,
   // often by most of L: the largest input-to-output distances. Every input vertex inside
@@ -5322,11 +5441,24 @@ class Remesher {
   // stays within L/4 of its fan), whichever leaves the larger smallest angle, at least
   // kFarAngle (25 degrees: the clean-up that follows lifts them). No face turns by 80
   // degrees or more (more than the 60 allowed elsewhere: the new vertex lies on the
-  // input, so a steep turn follows the real shape).
+  // input, so a steep turn follows the real shape). Near misses, between kNearCut and
+  // kFarCut L (a chord across a fillet tighter than the feature angle sees: its sag is
+  // about l^2 k / 8 for curvature k), are the largest distances left on smooth CAD parts;
+  // they get only a move of a free vertex of the nearest face onto the input vertex (or
+  // 3/4 or 1/2 of the way there, on the input) that brings the output within kNearCut L
+  // of it, keeps the fan's angles at kNearAngle (35 degrees) or what they were, keeps its
+  // edges in the length band (the farthest few may lose one: one per kNearTradeEvery
+  // output vertices) and opens no gap elsewhere (the old fan stays within kNearCut L of
+  // the new one, the old position within half the miss).
   void far_pass() {
     const Index nvi = Index(in_pts.size()), nti = Index(in_corner.size() / 3);
     const double s_min = std::pow(std::sin(kFarAngle), 2);
-    const double cut2 = kFarCut * kFarCut * L * L;
+    const double far2 = kFarCut * kFarCut * L * L, cut2 = kNearCut * kNearCut * L * L;
+    const double s_near = std::pow(std::sin(kNearAngle), 2);
+    // the farthest near misses may cost their fan one edge of the length band, up to one
+    // per kNearTradeEvery output vertices
+    size_t trades = 0;
+    const size_t trade_budget = P.size() / kNearTradeEvery;
     // an output vertex near every input triangle: a breadth-first sweep over each patch
     // from the input triangles under the output vertices (no spatial search needed)
     owner_.assign(size_t(nti), kNone);
@@ -5347,62 +5479,130 @@ class Remesher {
       }
     }
     // the nearest face to x among the fans of v and of its neighbours (within about 2 L);
-    // with `quick`, stops as soon as one is within cut
+    // with `quick`, stops as soon as one is within cut. Each face is tested once (a face
+    // lies in up to three of those fans), and only if neither its bounding sphere nor its
+    // plane is already farther than the best so far (both bound the distance from below).
     auto nearest_face = [&](const Vec3& x, Index v, bool quick, double& d2best) {
       Index fbest = kNone;
       d2best = std::numeric_limits<double>::infinity();
+      if (fseen_.size() < corner.size() / 3) fseen_.resize(corner.size() / 3, 0);
+      if (++fseen_id_ == 0) { std::fill(fseen_.begin(), fseen_.end(), 0u); fseen_id_ = 1; }
+      const uint32_t id = fseen_id_;
+      bool done = false;
+      double sbest = std::numeric_limits<double>::infinity();  // sqrt(d2best)
       auto fan = [&](Index w) {
         for_outgoing(w, [&](Index h) {
           const Index f = h / 3;
-          const double d2 = (closest_point_on_triangle(x, P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]]) - x).squaredNorm();
-          if (d2 < d2best || (d2 == d2best && f < fbest)) { d2best = d2; fbest = f; }
+          if (done || fseen_[f] == id) return;
+          fseen_[f] = id;
+          const double* sp = &fsphere_[4 * size_t(f)];
+          const double cx = x[0] - sp[0], cy = x[1] - sp[1], cz = x[2] - sp[2];
+          const double lim = sbest + sp[3];
+          if (cx * cx + cy * cy + cz * cz > lim * lim) return;
+          const Vec3 &p0 = P[corner[3 * f]], &p1 = P[corner[3 * f + 1]], &p2 = P[corner[3 * f + 2]];
+          const Vec3 n = (p1 - p0).cross(p2 - p0);
+          const double s = n.dot(x - p0);
+          if (s * s > d2best * n.squaredNorm()) return;
+          const double d2 = tri_dist2(x, p0, p1, p2);
+          if (d2 < d2best || (d2 == d2best && f < fbest)) { d2best = d2; fbest = f; sbest = std::sqrt(d2best); }
+          if (quick && d2best <= cut2) done = true;
         });
       };
       fan(v);
-      if (quick && d2best <= cut2) return fbest;
-      for_neighbours(v, [&](Index w) { if (!(quick && d2best <= cut2)) fan(w); });
+      if (done) return fbest;
+      for_neighbours(v, [&](Index w) { if (!done) fan(w); });
       return fbest;
     };
+    // the input vertices in the sweep's order (neighbours one after another); each first
+    // tries the output faces that settled vertices of its triangles, which usually lie
+    // within cut of it too: one or two triangle tests instead of a search
     far_.clear();
-    for (Index iv = 0; iv < nvi; ++iv) {
-      if (in_vstart[iv] == in_vstart[iv + 1]) continue;
-      bool inner = true;
-      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && inner; ++i)
-        if (in_nb[in_vtris[i]] == kNone) inner = false;
-      if (!inner) continue;
+    changed_.assign(P.size(), 0);
+    fsphere_.assign(4 * size_t(num_faces()), 0.0);
+    for (Index f = 0; f < num_faces(); ++f)
+      if (!face_dead(f)) update_sphere(f);
+    tri_face_.assign(size_t(nti), kNone);
+    vseen_.assign(size_t(nvi), 0);
+    auto scan = [&](Index iv) {
+      if (in_vstart[iv] == in_vstart[iv + 1]) return;
+      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1]; ++i)
+        if (in_nb[in_vtris[i]] == kNone) return;  // not inner
+      const Vec3& x = in_pts[iv];
+      auto settle = [&](Index f) { for (Index i = in_vstart[iv]; i < in_vstart[iv + 1]; ++i) tri_face_[in_vtris[i] / 3] = f; };
+      // from a face that settled a neighbour, walk across the edge holding the foot point
+      // while the distance drops (a few steps at most)
+      Index f = kNone;
+      for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && f == kNone; ++i) f = tri_face_[in_vtris[i] / 3];
+      if (f != kNone) {
+        double bc[3];
+        double d2 = std::numeric_limits<double>::infinity();
+        for (int step = 0; step < 4; ++step) {
+          const Vec3 q = closest_on_tri(x, P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]], bc);
+          const double e2 = (q - x).squaredNorm();
+          if (e2 <= cut2) { settle(f); return; }
+          if (!(e2 < d2)) break;
+          d2 = e2;
+          const int zeros = (bc[0] == 0) + (bc[1] == 0) + (bc[2] == 0);
+          if (zeros == 0) break;  // inside the face: a local minimum
+          if (zeros == 2) {
+            // foot at a corner: the faces around it
+            const Index u = corner[3 * f + (bc[0] != 0 ? 0 : bc[1] != 0 ? 1 : 2)];
+            Index g = kNone;
+            for_outgoing(u, [&](Index h) {
+              if (g == kNone && tri_dist2(x, P[corner[h]], P[corner[nxt(h)]], P[corner[prv(h)]]) <= cut2) g = h / 3;
+            });
+            if (g != kNone) { settle(g); return; }
+            break;
+          }
+          const int k = bc[0] == 0 ? 0 : bc[1] == 0 ? 1 : 2;  // foot on the edge opposite corner k
+          const Index o = opp[3 * f + (k + 1) % 3];
+          if (o == kNone) break;
+          f = o / 3;
+        }
+      }
       // the nearest of the output vertices owning the triangles around iv
       Index v = kNone;
       double dv = std::numeric_limits<double>::infinity();
       for (Index i = in_vstart[iv]; i < in_vstart[iv + 1]; ++i) {
         const Index w = owner_[in_vtris[i] / 3];
         if (w == kNone || w == v) continue;
-        const double d2 = (P[w] - in_pts[iv]).squaredNorm();
+        const double d2 = (P[w] - x).squaredNorm();
         if (d2 < dv) { dv = d2; v = w; }
       }
-      if (v == kNone || dv <= cut2) continue;
+      if (v == kNone || dv <= cut2) return;
       double d2 = 0;
-      nearest_face(in_pts[iv], v, true, d2);
-      if (d2 > cut2) far_.push_back({d2, iv, v});
-    }
+      const Index fn = nearest_face(x, v, true, d2);
+      if (d2 > cut2) far_.push_back({d2, iv, v, fn});
+      else settle(fn);
+    };
+    for (const Index t : queue_)
+      for (int k = 0; k < 3; ++k) {
+        const Index iv = in_corner[3 * t + k];
+        if (!vseen_[iv]) { vseen_[iv] = 1; scan(iv); }
+      }
     std::sort(far_.begin(), far_.end(), [](const Far& a, const Far& b) {
       return a.d2 > b.d2 || (a.d2 == b.d2 && a.iv < b.iv);
     });
     for (const Far& cand : far_) {
       const Index iv = cand.iv;
       const Vec3& x = in_pts[iv];
-      double d2best = 0;
-      // earlier insertions may have come near
-      const Index fbest = nearest_face(x, cand.v, false, d2best);
+      // earlier insertions may have come near: searched again where one changed a face of
+      // the scan's search region (the fans of cand.v and of its neighbours)
+      double d2best = cand.d2;
+      Index fbest = cand.f;
+      if (changed_[cand.v]) fbest = nearest_face(x, cand.v, false, d2best);
       if (fbest == kNone || !(d2best > cut2)) continue;
       Index t0 = kNone;
       for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && t0 == kNone; ++i)
         if (tri_patch[in_vtris[i] / 3] == fpatch[fbest]) t0 = in_vtris[i] / 3;
       if (t0 == kNone) continue;
+      // a near miss (below kFarCut L) only gets a vertex moved onto or towards it, see above
+      const bool near = d2best <= far2;
       Index hbest = kNone;
       double qbest = s_min;
       for (int k = 0; k < 3; ++k) {
         const Index h = 3 * fbest + k, o = opp[h];
-        if (o == kNone || hline[h] != kNone) continue;
+        if (o == kNone || hline[h] != kNone || near) continue;
         const Index a = corner[h], b = to(h), c = corner[prv(h)], d = corner[prv(o)];
         const Vec3 n0 = (P[b] - P[a]).cross(P[c] - P[a]), n1 = (P[a] - P[b]).cross(P[d] - P[b]);
         const Vec3* tri[4][3] = {{&P[a], &x, &P[c]}, {&x, &P[b], &P[c]}, {&P[b], &x, &P[d]}, {&x, &P[a], &P[d]}};
@@ -5420,42 +5620,129 @@ class Remesher {
       // or a free vertex of the face moves onto x, if the surface it leaves stays near
       // its new fan (within a quarter of L) and no edge of its fan leaves the length band
       Index wbest = kNone;
+      bool wtrade = false;
+      Vec3 pbest = x;
+      Index tbest = t0;
       for (int k = 0; k < 3; ++k) {
         const Index w = corner[3 * fbest + k];
         if (vflag[w] & (kFeature | kCorner | kBoundary | kPinned)) continue;
+        if (near) {
+          // onto x, or 3/4 or 1/2 of the way there (on the input), if x then lies within
+          // kNearCut L of the fan; the best smallest angle of those wins
+          const double q_floor = std::min(fan_quality(w, P[w]), s_near);
+          const int band = fan_in_band(w, P[w]);
+          for (const double f : {1.0, 0.75, 0.5}) {
+            Index tw = f == 1.0 ? t0 : vhint[w];
+            const Vec3 y0 = P[w] + f * (x - P[w]);
+            // the foot point moves y0 by less than the sag of the chord: a fan far below
+            // the floor before the projection fails after it too (saves the walk)
+            if (f != 1.0 && !(fan_quality(w, y0) >= kNearSkip * q_floor)) continue;
+            const Vec3 y = f == 1.0 ? x : project_walk(y0, tw);
+            const double q = fan_quality(w, y);
+            if (!(q >= q_floor) || !(q > qbest) || !fan_turns_less_than_60(w, y)) continue;
+            const int lost = band - fan_in_band(w, y);
+            if (lost > (trades < trade_budget ? 1 : 0)) continue;
+            if (!fan_within(w, vout[w], x, y, cut2)) continue;
+            if (!fan_within(w, vout[w], P[w], y, 0.25 * d2best) || !fan_still_covered(w, y, cut2)) continue;
+            qbest = q; wbest = w; pbest = y; tbest = tw; wtrade = lost > 0;
+          }
+          continue;
+        }
         const double q = fan_quality(w, x);
         if (!(q > qbest) || !fan_turns_less_than(w, x, kFarTurnCos2)) continue;
         if (!(fan_distance2(w, P[w], x, kNone, kNone) <= 0.0625 * L * L)) continue;
         if (fan_in_band(w, x) < fan_in_band(w, P[w])) continue;
-        qbest = q; wbest = w;
+        qbest = q; wbest = w; pbest = x; tbest = t0;
       }
       if (wbest != kNone) {
-        P[wbest] = x;
-        vhint[wbest] = t0;
+        trades += wtrade ? 1 : 0;
+        P[wbest] = pbest;
+        vhint[wbest] = tbest;
         vflag[wbest] |= kPinned;
+        mark_changed(wbest);
+        for_outgoing(wbest, [&](Index h) { update_sphere(h / 3); });
       } else if (hbest != kNone) {
         split(hbest);
         const Index m = Index(P.size()) - 1;
         P[m] = x;
         vhint[m] = t0;
         vflag[m] |= kPinned;
+        mark_changed(m);
+        for_outgoing(m, [&](Index h) { update_sphere(h / 3); });
       }
     }
   }
   std::vector<Index> owner_, queue_;
-  struct Far { double d2; Index iv, v; };  // squared distance, input vertex, output vertex near it
+  // Output vertices whose far_pass search region (the fans of the vertex and of its
+  // neighbours) holds a face changed by a move or split since the scan: those within two
+  // edges of the moved or new vertex (a split's new vertex neighbours all four corners).
+  std::vector<uint8_t> changed_;
+  // Per face: centroid and a radius holding its corners (a hair larger than the farthest:
+  // the test stays a lower bound after rounding), for far_pass's nearest-face search.
+  std::vector<double> fsphere_;
+  void update_sphere(Index f) {
+    if (fsphere_.size() < 4 * size_t(num_faces())) fsphere_.resize(4 * size_t(num_faces()), 0.0);
+    const Vec3 &p0 = P[corner[3 * f]], &p1 = P[corner[3 * f + 1]], &p2 = P[corner[3 * f + 2]];
+    const Vec3 c = (p0 + p1 + p2) / 3.0;
+    const double r2 = std::max({(p0 - c).squaredNorm(), (p1 - c).squaredNorm(), (p2 - c).squaredNorm()});
+    double* sp = &fsphere_[4 * size_t(f)];
+    sp[0] = c[0]; sp[1] = c[1]; sp[2] = c[2];
+    sp[3] = std::sqrt(r2) * (1 + 1e-9) + 1e-300;
+  }
+  void mark_changed(Index w) {
+    if (changed_.size() < P.size()) changed_.resize(P.size(), 0);
+    changed_[w] = 1;
+    for_neighbours(w, [&](Index u) {
+      changed_[u] = 1;
+      for_neighbours(u, [&](Index z) { changed_[z] = 1; });
+    });
+  }
+  std::vector<Index> tri_face_;  // per input triangle: an output face that settled one of its vertices
+  std::vector<uint8_t> vseen_;   // input vertices already scanned
+  std::vector<uint32_t> fseen_;  // faces already tested by far_pass's nearest-face search
+  uint32_t fseen_id_ = 0;
+  // squared distance, input vertex, output vertex near it, nearest face in that vertex's region
+  struct Far { double d2; Index iv, v, f; };
   std::vector<Far> far_;
   static constexpr double kFarCut = 0.5;  // fraction of L
+  static constexpr double kNearCut = 1.0 / 6.0;  // fraction of L
+  static constexpr double kNearAngle = 35 * 3.14159265358979323846 / 180;
+  static constexpr size_t kNearTradeEvery = 200;
+  static constexpr double kNearSkip = 0.5;  // of the floor's sin^2: see far_pass
   static constexpr double kFarAngle = 25 * 3.14159265358979323846 / 180;
   static constexpr double kFarTurnCos2 = 0.030153689607045786;  // cos^2 80 degrees
 
+  // True if, with v moved to q, every edge midpoint and face centroid of v's current fan
+  // lies within sqrt(d2) of the new fan: the move opens no gap elsewhere.
+  bool fan_still_covered(Index v, const Vec3& q, double d2) const {
+    bool ok = true;
+    const Vec3 p = P[v];
+    for_outgoing(v, [&](Index h) {
+      if (!ok) return;
+      const Vec3& p1 = P[corner[nxt(h)]];
+      const Vec3& p2 = P[corner[prv(h)]];
+      // the face of h itself (moved) usually holds both points
+      if (!fan_within(v, h, 0.5 * (p + p1), q, d2) || !fan_within(v, h, (p + p1 + p2) / 3.0, q, d2)) ok = false;
+    });
+    return ok;
+  }
+  // Whether x lies within sqrt(d2) of a face of v's fan with v at q (the face of the
+  // outgoing half-edge h0 tried first): fan_distance2(v, x, q, kNone, kNone) <= d2.
+  bool fan_within(Index v, Index h0, const Vec3& x, const Vec3& q, double d2) const {
+    if (tri_dist2(x, q, P[corner[nxt(h0)]], P[corner[prv(h0)]]) <= d2) return true;
+    bool found = false;
+    for_outgoing(v, [&](Index h) {
+      if (!found && h != h0) found = tri_dist2(x, q, P[corner[nxt(h)]], P[corner[prv(h)]]) <= d2;
+    });
+    return found;
+  }
   // Squared distance from x to the nearest face of v's fan other than fl and fr, with v at q.
   double fan_distance2(Index v, const Vec3& x, const Vec3& q, Index fl, Index fr) const {
     double best = std::numeric_limits<double>::infinity();
     for_outgoing(v, [&](Index h) {
       const Index f = h / 3;
       if (f == fl || f == fr) return;
-      best = std::min(best, (closest_point_on_triangle(x, q, P[corner[nxt(h)]], P[corner[prv(h)]]) - x).squaredNorm());
+      best = std::min(best, tri_dist2(x, q, P[corner[nxt(h)]], P[corner[prv(h)]]));
     });
     return best;
   }
@@ -5827,6 +6114,15 @@ inline Index close_small_holes(const Mesh& in, double max_perimeter, Mesh& out) 
   for (Index k = 0; k < Index(loops.size()); ++k) {
     const Loop& lp = loops[k];
     if (longest[lp.component] == k || !(lp.perimeter <= max_perimeter)) continue;
+    // a fan with a (nearly) zero-area triangle (a rim edge in line with the centroid, in
+    // a hole far from convex) would fail the face checks: that hole stays open
+    bool degenerate = false;
+    for (Index i = 0; i < lp.count && !degenerate; ++i) {
+      const Index a = loop_vertices[size_t(lp.first + i)];
+      const Vec3 n = (in.positions[a] - in.positions[next[a]]).cross(lp.centroid - in.positions[next[a]]);
+      degenerate = !(n.norm() > 1e-9 * lp.perimeter * lp.perimeter);
+    }
+    if (degenerate) continue;
     if (closed == 0) out = in;
     const Index c = Index(out.positions.size());
     out.positions.push_back(lp.centroid);
@@ -5938,6 +6234,8 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
       r.far_pass();
       NUC_REMESH_CHECK(r, "far");
     }
+    r.sector_split_pass();
+    NUC_REMESH_CHECK(r, "sector splits");
     r.cleanup_pass(3);
     NUC_REMESH_CHECK(r, "cleanup");
   }

@@ -358,6 +358,59 @@ TEST_CASE("remesh: blunt tips without features keep the output near them") {
   CHECK(near >= 7);  // without the final pass: 4 of 9 (x86-64); with it 9 of 9 (x86-64), 8 of 9 (armhf)
 }
 
+// A sheet bent by 90 degrees around a round fillet of radius r (arc length 1 + r pi/2 + 1,
+// width 1), finely triangulated: no edge is sharp, so nothing tells the remesher the
+// fillet is there. A chord of length L across it sags by r - sqrt(r^2 - L^2/4), 0.2 L
+// for r = 0.7 L.
+Mesh fillet_sheet(double r, int nx, int ns) {
+  const double flat = 0.5, arc = r * kPi / 2, total = 2 * flat + arc;
+  Mesh m = nuctest::grid(nx, ns, 1.0, total, true, [](double, double) { return 0.0; });
+  for (Vec3& p : m.positions) {
+    const double s = p.y();
+    double y, z;
+    if (s < flat) { y = s - flat; z = 0; }
+    else if (s < flat + arc) { const double a = (s - flat) / r; y = r * std::sin(a); z = r * (1 - std::cos(a)); }
+    else { y = r; z = r + (s - flat - arc); }
+    p = Vec3(p.x(), y, z);
+  }
+  return m;
+}
+
+TEST_CASE("remesh: tight fillets without features: near misses get an output vertex moved towards them") {
+  // The final pass moves a free output vertex onto (or 3/4, 1/2 of the way towards) input
+  // vertices the output misses by more than L/6, where the fan keeps its angles (35 degrees,
+  // or what it had), its length band and its coverage of the surface. Measured on the input
+  // vertices away from the open ends (whose boundary chords cut the arc anyway). Without
+  // that step the worst input vertex is 0.20-0.28 L off (the two r = 0.6 L cases: 0.27 and
+  // 0.28 L, the chord's full sag); with it 0.20-0.24 L (x86-64). The moves are local, and
+  // a fillet that tight needs a row of vertices along it, which single moves do not make.
+  double worst_all = 0;
+  for (double rL : {0.6, 0.7, 0.8})
+    for (double L : {0.1, 0.12}) {
+      const Mesh in = fillet_sheet(rL * L, 40, 60);
+      RemeshParams p;
+      p.target_edge_length = L;
+      Mesh out;
+      REQUIRE(nuc::remesh(in, p, out).ok());
+      std::vector<std::array<Index, 3>> tris;
+      out.triangulate(tris);
+      nuc::TriangleTree tree;
+      tree.build(out.positions, tris);
+      double worst = 0;
+      for (const Vec3& x : in.positions)
+        if (x.x() > 0.2 && x.x() < 0.8) worst = std::max(worst, std::sqrt(tree.closest(x).dist2));
+      const MeshQuality q = nuc::mesh_quality(out, L, &in, 2000);
+      INFO("r " << rL << " L, L " << L << ": worst input vertex " << worst / L << " L off the output, min angle "
+                << q.min_angle_deg << ", in band " << q.in_band);
+      CHECK(q.min_angle_deg >= 25);
+      CHECK(q.in_band >= 0.9);
+      CHECK(topology_of(out).genus == 0);
+      worst_all = std::max(worst_all, worst / L);
+    }
+  INFO("worst input vertex over all fillets " << worst_all << " L off the output");
+  CHECK(worst_all < 0.26);
+}
+
 // A flat square (24 x 24 cells) with a short ridge in the middle whose fold fades out at
 // both ends: a feature chain of about 0.08 with two free ends.
 Mesh ridge_plate() {
