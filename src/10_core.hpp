@@ -122,8 +122,8 @@ inline bool finite3(const Vec3& v) { return std::isfinite(v.x()) && std::isfinit
 
 /// Closest point to p on triangle (a,b,c) (Ericson, Real-Time Collision Detection 5.1.5).
 /// Also returns barycentric coordinates (wa, wb, wc) of the foot point.
-Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
-                               Vec3* bary = nullptr);
+inline Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                                      Vec3* bary = nullptr);
 
 /// Axis-aligned bounding-box tree over triangles for closest-point queries.
 /// Build O(n log n), query O(log n) typical. Immutable after build: concurrent
@@ -153,6 +153,50 @@ class TriangleTree {
   std::vector<Node> nodes_;
 };
 
+// Inline and on plain doubles: the remesher and the search tree call it in their innermost
+// loops, and at -O2 Eigen's small-vector expressions here stayed out-of-line calls.
+inline Vec3 closest_point_on_triangle(const Vec3& p_, const Vec3& a_, const Vec3& b_, const Vec3& c_, Vec3* bary) {
+  const double* p = p_.data();
+  const double* a = a_.data();
+  const double* b = b_.data();
+  const double* c = c_.data();
+  const double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ac[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
+  auto out = [&](double u, double v, double w) {
+    if (bary) *bary = Vec3(u, v, w);
+    return Vec3(u * a[0] + v * b[0] + w * c[0], u * a[1] + v * b[1] + w * c[1], u * a[2] + v * b[2] + w * c[2]);
+  };
+  const double ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return out(1, 0, 0);
+  const double bp[3] = {p[0] - b[0], p[1] - b[1], p[2] - b[2]};
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return out(0, 1, 0);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    return out(1 - v, v, 0);
+  }
+  const double cp[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return out(0, 0, 1);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double w = d2 / (d2 - d6);
+    return out(1 - w, 0, w);
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return out(0, 1 - w, w);
+  }
+  const double sum = va + vb + vc;
+  if (!(std::abs(sum) > 0)) return out(1, 0, 0);  // degenerate triangle
+  const double denom = 1.0 / sum;
+  const double v = vb * denom, w = vc * denom;
+  return out(1 - v - w, v, w);
+}
+
 }  // namespace nuc
 
 //@@IMPLEMENTATION
@@ -173,42 +217,6 @@ const char* code_name(Code c) noexcept {
     case Code::budget_exceeded: return "budget exceeded";
   }
   return "unknown";
-}
-
-Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, Vec3* bary) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  auto out = [&](double u, double v, double w) {
-    if (bary) *bary = Vec3(u, v, w);
-    return Vec3(u * a + v * b + w * c);
-  };
-  if (d1 <= 0 && d2 <= 0) return out(1, 0, 0);
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return out(0, 1, 0);
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    return out(1 - v, v, 0);
-  }
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return out(0, 0, 1);
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 / (d2 - d6);
-    return out(1 - w, 0, w);
-  }
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return out(0, 1 - w, w);
-  }
-  const double sum = va + vb + vc;
-  if (!(std::abs(sum) > 0)) return out(1, 0, 0);  // degenerate triangle
-  const double denom = 1.0 / sum;
-  const double v = vb * denom, w = vc * denom;
-  return out(1 - v - w, v, w);
 }
 
 void TriangleTree::build(const std::vector<Vec3>& pts, const std::vector<std::array<Index, 3>>& tris) {

@@ -611,7 +611,7 @@ class Remesher {
   Vec3 project_walk(const Vec3& q, Index& t) {
     Vec3 bc;
     const Index* c = &in_corner[3 * t];
-    Vec3 best = closest_on_tri(q, in_pts[c[0]], in_pts[c[1]], in_pts[c[2]], bc.data());
+    Vec3 best = closest_point_on_triangle(q, in_pts[c[0]], in_pts[c[1]], in_pts[c[2]], &bc);
     double d2 = (best - q).squaredNorm();
     for (int step = 0; step < 48; ++step) {
       const int zeros = (bc[0] == 0) + (bc[1] == 0) + (bc[2] == 0);
@@ -623,7 +623,7 @@ class Remesher {
         if (u == kNone || u == t) return;
         const Index* cu = &in_corner[3 * u];
         Vec3 b;
-        const Vec3 p = closest_on_tri(q, in_pts[cu[0]], in_pts[cu[1]], in_pts[cu[2]], b.data());
+        const Vec3 p = closest_point_on_triangle(q, in_pts[cu[0]], in_pts[cu[1]], in_pts[cu[2]], &b);
         const double e2 = (p - q).squaredNorm();
         if (e2 < next_d2 || (e2 == next_d2 && next != kNone && u < next)) { next = u; next_p = p; next_bc = b; next_d2 = e2; }
       };
@@ -874,53 +874,9 @@ class Remesher {
 
   // Squared sine of the smallest angle of triangle (a, b, c): the smallest angle faces the
   // shortest edge, so sin^2 = |cross|^2 / (product of the two longer squared edges).
-  // Closest point to p on triangle abc and its barycentric coordinates: the case analysis
-  // of closest_point_on_triangle, written on plain doubles (at -O2 the Eigen expressions
-  // there stay out-of-line calls, and far_pass runs this tens of thousands of times).
-  static Vec3 closest_on_tri(const Vec3& p_, const Vec3& a_, const Vec3& b_, const Vec3& c_, double* bary) {
-    const double* p = p_.data();
-    const double* a = a_.data();
-    const double* b = b_.data();
-    const double* c = c_.data();
-    const double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ac[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-    auto out = [&](double u, double v, double w) {
-      if (bary) { bary[0] = u; bary[1] = v; bary[2] = w; }
-      return Vec3(u * a[0] + v * b[0] + w * c[0], u * a[1] + v * b[1] + w * c[1], u * a[2] + v * b[2] + w * c[2]);
-    };
-    const double ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
-    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return out(1, 0, 0);
-    const double bp[3] = {p[0] - b[0], p[1] - b[1], p[2] - b[2]};
-    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return out(0, 1, 0);
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-      const double v = d1 / (d1 - d3);
-      return out(1 - v, v, 0);
-    }
-    const double cp[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
-    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return out(0, 0, 1);
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-      const double w = d2 / (d2 - d6);
-      return out(1 - w, 0, w);
-    }
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-      const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-      return out(0, 1 - w, w);
-    }
-    const double sum = va + vb + vc;
-    if (!(std::abs(sum) > 0)) return out(1, 0, 0);  // degenerate triangle
-    const double denom = 1.0 / sum;
-    const double v = vb * denom, w = vc * denom;
-    return out(1 - v - w, v, w);
-  }
   // Squared distance from p to triangle abc.
   static double tri_dist2(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 q = closest_on_tri(p, a, b, c, nullptr);
+    const Vec3 q = closest_point_on_triangle(p, a, b, c);
     const double dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
     return dx * dx + dy * dy + dz * dz;
   }
@@ -1500,10 +1456,10 @@ class Remesher {
       Index f = kNone;
       for (Index i = in_vstart[iv]; i < in_vstart[iv + 1] && f == kNone; ++i) f = tri_face_[in_vtris[i] / 3];
       if (f != kNone) {
-        double bc[3];
+        Vec3 bc;
         double d2 = std::numeric_limits<double>::infinity();
         for (int step = 0; step < 4; ++step) {
-          const Vec3 q = closest_on_tri(x, P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]], bc);
+          const Vec3 q = closest_point_on_triangle(x, P[corner[3 * f]], P[corner[3 * f + 1]], P[corner[3 * f + 2]], &bc);
           const double e2 = (q - x).squaredNorm();
           if (e2 <= cut2) { settle(f); return; }
           if (!(e2 < d2)) break;
