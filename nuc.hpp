@@ -562,6 +562,9 @@ struct RemeshParams {
   /// fill_holes_rel). The longest loop of each component (its outer rim) and loops through
   /// a vertex with two boundary edges out are never closed.
   double fill_holes_perimeter = 0;
+  /// Also closed: holes up to this perimeter whose rim turns by more than 3π in all, the
+  /// ragged rims scans leave (a round or polygonal drilled hole turns by 2π). 0: none.
+  double fill_ragged_holes_perimeter = 0;
   /// Optional: called once per iteration (stage "remesh"); returning false cancels.
   ProgressFn progress;
 };
@@ -2025,13 +2028,16 @@ struct PlanParams {
   /// Budget: surfaces larger than this many tool discs (area / (pi r^2)) are refused
   /// before any work with Code::budget_exceeded (the benchmark saddles are 80-200 discs).
   double max_tool_discs = 1e6;
-  /// Holes whose perimeter is at most max(fill_holes_rel · r, fill_holes_edges · L) are
-  /// closed before remeshing (RemeshParams::fill_holes_perimeter, which this replaces): the
-  /// tool's disc spans the first kind; the second cannot hold even fill_holes_edges edges
-  /// of length L, and such holes (scans are riddled with them) each keep a ring of small
-  /// triangles that makes the mesh far finer than L and the path overlap itself. 2π: rims
-  /// no longer than the disc's; 4: rims shorter than four edges. 0 and 0 keep every hole.
-  /// The path may then cross a closed hole (for a tool that must not, set both to 0); the
+  /// Holes whose perimeter is at most fill_holes_rel · r, and ragged ones (rims turning by
+  /// more than 3π in all, as scans leave them) up to max(that, fill_holes_edges · L), are
+  /// closed before remeshing (RemeshParams::fill_holes_perimeter and
+  /// fill_ragged_holes_perimeter, which these replace): the tool's disc spans the first
+  /// kind; the second cannot hold even fill_holes_edges edges of length L, and each keeps a
+  /// ring of small triangles that makes the mesh far finer than L and the path overlap
+  /// itself. Round or polygonal holes of CAD parts larger than the disc stay open (closing
+  /// a bolt hole on mech-holes-shark raised its Cost from 0.066 to 0.098). 2π: rims no
+  /// longer than the disc's; 4: ragged rims shorter than four edges. 0 and 0 keep every
+  /// hole. The path may cross a closed hole (for a tool that must not, set both to 0); the
   /// evaluation still samples the surface as it is.
   double fill_holes_rel = 2 * 3.14159265358979323846;
   double fill_holes_edges = 4;
@@ -5999,11 +6005,13 @@ inline double one_sided_hausdorff(const std::vector<Vec3>& from_pts, const std::
 namespace detail {
 // `in` with its holes of perimeter <= max_perimeter closed (see RemeshParams::
 // fill_holes_perimeter): a fan around a new vertex at each loop's length-weighted centroid,
-// appended after the input's faces. The longest loop of each component is its rim, not a
-// hole. Returns the number of holes closed (0: `out` untouched).
+// appended after the input's faces, and those up to max_ragged_perimeter whose rim turns by
+// more than 3 pi in all (a convex loop turns by 2 pi; the rim of a scan's hole zigzags, a
+// drilled hole's does not). The longest loop of each component is its rim, not a hole.
+// Returns the number of holes closed (0: `out` untouched).
 // A mesh with a directed edge used twice (non-manifold or inconsistently oriented) gets
 // nothing closed: build() reports it.
-inline Index close_small_holes(const Mesh& in, double max_perimeter, Mesh& out) {
+inline Index close_small_holes(const Mesh& in, double max_perimeter, double max_ragged_perimeter, Mesh& out) {
   std::vector<uint64_t> keys;
   keys.reserve(in.face_indices.size());
   auto key = [](Index a, Index b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); };
@@ -6077,7 +6085,17 @@ inline Index close_small_holes(const Mesh& in, double max_perimeter, Mesh& out) 
   Index closed = 0;
   for (Index k = 0; k < Index(loops.size()); ++k) {
     const Loop& lp = loops[k];
-    if (longest[lp.component] == k || !(lp.perimeter <= max_perimeter)) continue;
+    if (longest[lp.component] == k) continue;
+    if (!(lp.perimeter <= max_perimeter)) {
+      if (!(lp.perimeter <= max_ragged_perimeter)) continue;
+      double turning = 0;  // sum of the angles between consecutive rim edges
+      for (Index i = 0; i < lp.count; ++i) {
+        const Index a = loop_vertices[size_t(lp.first + i)], b = next[a], c = next[b];
+        const Vec3 u = in.positions[b] - in.positions[a], w = in.positions[c] - in.positions[b];
+        turning += std::atan2(u.cross(w).norm(), u.dot(w));
+      }
+      if (!(turning > 3 * 3.14159265358979323846)) continue;
+    }
     // a fan with a (nearly) zero-area triangle (a rim edge in line with the centroid, in
     // a hole far from convex) would fail the face checks: that hole stays open
     bool degenerate = false;
@@ -6118,6 +6136,9 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
   if (!(prm.fill_holes_perimeter >= 0) || !std::isfinite(prm.fill_holes_perimeter))
     return error(Code::invalid_argument, "remesh: fill_holes_perimeter must be finite and >= 0 (got " +
                                              std::to_string(prm.fill_holes_perimeter) + ")");
+  if (!(prm.fill_ragged_holes_perimeter >= 0) || !std::isfinite(prm.fill_ragged_holes_perimeter))
+    return error(Code::invalid_argument, "remesh: fill_ragged_holes_perimeter must be finite and >= 0 (got " +
+                                             std::to_string(prm.fill_ragged_holes_perimeter) + ")");
   const Mesh& in = in_given;
   // validate() costs as much as two remeshing iterations on a coarsening run; a plain
   // triangle mesh gets the same face checks here, and build() finds what is left (edges,
@@ -6144,7 +6165,9 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
   }
   // holes closed after the checks above, so that their messages name the caller's mesh
   Mesh filled;
-  const Index holes = prm.fill_holes_perimeter > 0 ? detail::close_small_holes(in, prm.fill_holes_perimeter, filled) : 0;
+  const Index holes = prm.fill_holes_perimeter > 0 || prm.fill_ragged_holes_perimeter > 0
+                          ? detail::close_small_holes(in, prm.fill_holes_perimeter, prm.fill_ragged_holes_perimeter, filled)
+                          : 0;
   const Mesh& work = holes > 0 ? filled : in;
   size_t ntri_in = 0;
   for (Index f = 0; f < in.num_faces(); ++f) ntri_in += size_t(in.face_size(f) - 2);
@@ -12126,7 +12149,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     Status st;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
-    rm.fill_holes_perimeter = std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L);
+    rm.fill_holes_perimeter = prm.fill_holes_rel * r;
+    rm.fill_ragged_holes_perimeter = std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L);
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
@@ -12302,11 +12326,10 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       char b[400];
       std::snprintf(b, sizeof b,
                     "the mesh remeshed at edge L = %.4g has %d faces where its area and boundaries give about %.0f: "
-                    "parts thinner than a few L, boundary corners, short features or holes (%d closed, perimeter "
-                    "<= %.3g) hold it finer than L, and the path overlaps itself; for thin parts a smaller tool, "
-                    "else repair the mesh or close its holes (fill_holes_rel, fill_holes_edges)",
-                    L, int(mesh.num_faces()), expected, int(res.holes_filled),
-                    std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L));
+                    "parts thinner than a few L, boundary corners, short features or holes (%d closed) hold it "
+                    "finer than L, and the path overlaps itself; for thin parts a smaller tool, else repair the "
+                    "mesh or close its holes (fill_holes_rel, fill_holes_edges)",
+                    L, int(mesh.num_faces()), expected, int(res.holes_filled));
       res.warning_flags |= plan_warning_mesh_finer_than_edge;
       res.warnings.push_back(b);
     }

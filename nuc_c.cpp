@@ -615,6 +615,7 @@ void nuc_remesh_params_default(nuc_remesh_params* p) {
   p->max_faces = d.max_faces;
   p->fill_holes_perimeter = d.fill_holes_perimeter;
   p->corner_scale = d.corner_scale;
+  p->fill_ragged_holes_perimeter = d.fill_ragged_holes_perimeter;
 }
 
 nuc_status nuc_remesh(nuc_mesh* m, const nuc_remesh_params* params, nuc_mesh* out, nuc_remesh_report* report) {
@@ -637,6 +638,7 @@ nuc_status nuc_remesh(nuc_mesh* m, const nuc_remesh_params* params, nuc_mesh* ou
     rp.max_faces = size_t(std::min<uint64_t>(p.max_faces, std::numeric_limits<size_t>::max()));
     rp.fill_holes_perimeter = p.fill_holes_perimeter;
     rp.corner_scale = p.corner_scale;
+    rp.fill_ragged_holes_perimeter = p.fill_ragged_holes_perimeter;
     rp.progress = progress_of(p.progress, p.progress_user);
     nuc::Mesh result;
     nuc::RemeshReport rr;

@@ -39,6 +39,9 @@ struct RemeshParams {
   /// fill_holes_rel). The longest loop of each component (its outer rim) and loops through
   /// a vertex with two boundary edges out are never closed.
   double fill_holes_perimeter = 0;
+  /// Also closed: holes up to this perimeter whose rim turns by more than 3π in all, the
+  /// ragged rims scans leave (a round or polygonal drilled hole turns by 2π). 0: none.
+  double fill_ragged_holes_perimeter = 0;
   /// Optional: called once per iteration (stage "remesh"); returning false cancels.
   ProgressFn progress;
 };
@@ -1957,11 +1960,13 @@ inline double one_sided_hausdorff(const std::vector<Vec3>& from_pts, const std::
 namespace detail {
 // `in` with its holes of perimeter <= max_perimeter closed (see RemeshParams::
 // fill_holes_perimeter): a fan around a new vertex at each loop's length-weighted centroid,
-// appended after the input's faces. The longest loop of each component is its rim, not a
-// hole. Returns the number of holes closed (0: `out` untouched).
+// appended after the input's faces, and those up to max_ragged_perimeter whose rim turns by
+// more than 3 pi in all (a convex loop turns by 2 pi; the rim of a scan's hole zigzags, a
+// drilled hole's does not). The longest loop of each component is its rim, not a hole.
+// Returns the number of holes closed (0: `out` untouched).
 // A mesh with a directed edge used twice (non-manifold or inconsistently oriented) gets
 // nothing closed: build() reports it.
-inline Index close_small_holes(const Mesh& in, double max_perimeter, Mesh& out) {
+inline Index close_small_holes(const Mesh& in, double max_perimeter, double max_ragged_perimeter, Mesh& out) {
   std::vector<uint64_t> keys;
   keys.reserve(in.face_indices.size());
   auto key = [](Index a, Index b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); };
@@ -2035,7 +2040,17 @@ inline Index close_small_holes(const Mesh& in, double max_perimeter, Mesh& out) 
   Index closed = 0;
   for (Index k = 0; k < Index(loops.size()); ++k) {
     const Loop& lp = loops[k];
-    if (longest[lp.component] == k || !(lp.perimeter <= max_perimeter)) continue;
+    if (longest[lp.component] == k) continue;
+    if (!(lp.perimeter <= max_perimeter)) {
+      if (!(lp.perimeter <= max_ragged_perimeter)) continue;
+      double turning = 0;  // sum of the angles between consecutive rim edges
+      for (Index i = 0; i < lp.count; ++i) {
+        const Index a = loop_vertices[size_t(lp.first + i)], b = next[a], c = next[b];
+        const Vec3 u = in.positions[b] - in.positions[a], w = in.positions[c] - in.positions[b];
+        turning += std::atan2(u.cross(w).norm(), u.dot(w));
+      }
+      if (!(turning > 3 * 3.14159265358979323846)) continue;
+    }
     // a fan with a (nearly) zero-area triangle (a rim edge in line with the centroid, in
     // a hole far from convex) would fail the face checks: that hole stays open
     bool degenerate = false;
@@ -2076,6 +2091,9 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
   if (!(prm.fill_holes_perimeter >= 0) || !std::isfinite(prm.fill_holes_perimeter))
     return error(Code::invalid_argument, "remesh: fill_holes_perimeter must be finite and >= 0 (got " +
                                              std::to_string(prm.fill_holes_perimeter) + ")");
+  if (!(prm.fill_ragged_holes_perimeter >= 0) || !std::isfinite(prm.fill_ragged_holes_perimeter))
+    return error(Code::invalid_argument, "remesh: fill_ragged_holes_perimeter must be finite and >= 0 (got " +
+                                             std::to_string(prm.fill_ragged_holes_perimeter) + ")");
   const Mesh& in = in_given;
   // validate() costs as much as two remeshing iterations on a coarsening run; a plain
   // triangle mesh gets the same face checks here, and build() finds what is left (edges,
@@ -2102,7 +2120,9 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
   }
   // holes closed after the checks above, so that their messages name the caller's mesh
   Mesh filled;
-  const Index holes = prm.fill_holes_perimeter > 0 ? detail::close_small_holes(in, prm.fill_holes_perimeter, filled) : 0;
+  const Index holes = prm.fill_holes_perimeter > 0 || prm.fill_ragged_holes_perimeter > 0
+                          ? detail::close_small_holes(in, prm.fill_holes_perimeter, prm.fill_ragged_holes_perimeter, filled)
+                          : 0;
   const Mesh& work = holes > 0 ? filled : in;
   size_t ntri_in = 0;
   for (Index f = 0; f < in.num_faces(); ++f) ntri_in += size_t(in.face_size(f) - 2);

@@ -453,13 +453,16 @@ struct PlanParams {
   /// Budget: surfaces larger than this many tool discs (area / (pi r^2)) are refused
   /// before any work with Code::budget_exceeded (the benchmark saddles are 80-200 discs).
   double max_tool_discs = 1e6;
-  /// Holes whose perimeter is at most max(fill_holes_rel · r, fill_holes_edges · L) are
-  /// closed before remeshing (RemeshParams::fill_holes_perimeter, which this replaces): the
-  /// tool's disc spans the first kind; the second cannot hold even fill_holes_edges edges
-  /// of length L, and such holes (scans are riddled with them) each keep a ring of small
-  /// triangles that makes the mesh far finer than L and the path overlap itself. 2π: rims
-  /// no longer than the disc's; 4: rims shorter than four edges. 0 and 0 keep every hole.
-  /// The path may then cross a closed hole (for a tool that must not, set both to 0); the
+  /// Holes whose perimeter is at most fill_holes_rel · r, and ragged ones (rims turning by
+  /// more than 3π in all, as scans leave them) up to max(that, fill_holes_edges · L), are
+  /// closed before remeshing (RemeshParams::fill_holes_perimeter and
+  /// fill_ragged_holes_perimeter, which these replace): the tool's disc spans the first
+  /// kind; the second cannot hold even fill_holes_edges edges of length L, and each keeps a
+  /// ring of small triangles that makes the mesh far finer than L and the path overlap
+  /// itself. Round or polygonal holes of CAD parts larger than the disc stay open (closing
+  /// a bolt hole on mech-holes-shark raised its Cost from 0.066 to 0.098). 2π: rims no
+  /// longer than the disc's; 4: ragged rims shorter than four edges. 0 and 0 keep every
+  /// hole. The path may cross a closed hole (for a tool that must not, set both to 0); the
   /// evaluation still samples the surface as it is.
   double fill_holes_rel = 2 * 3.14159265358979323846;
   double fill_holes_edges = 4;
@@ -1542,7 +1545,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     Status st;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
-    rm.fill_holes_perimeter = std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L);
+    rm.fill_holes_perimeter = prm.fill_holes_rel * r;
+    rm.fill_ragged_holes_perimeter = std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L);
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
@@ -1718,11 +1722,10 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       char b[400];
       std::snprintf(b, sizeof b,
                     "the mesh remeshed at edge L = %.4g has %d faces where its area and boundaries give about %.0f: "
-                    "parts thinner than a few L, boundary corners, short features or holes (%d closed, perimeter "
-                    "<= %.3g) hold it finer than L, and the path overlaps itself; for thin parts a smaller tool, "
-                    "else repair the mesh or close its holes (fill_holes_rel, fill_holes_edges)",
-                    L, int(mesh.num_faces()), expected, int(res.holes_filled),
-                    std::max(prm.fill_holes_rel * r, prm.fill_holes_edges * L));
+                    "parts thinner than a few L, boundary corners, short features or holes (%d closed) hold it "
+                    "finer than L, and the path overlaps itself; for thin parts a smaller tool, else repair the "
+                    "mesh or close its holes (fill_holes_rel, fill_holes_edges)",
+                    L, int(mesh.num_faces()), expected, int(res.holes_filled));
       res.warning_flags |= plan_warning_mesh_finer_than_edge;
       res.warnings.push_back(b);
     }

@@ -294,6 +294,10 @@ static void test_remesh(void) {
   CHECK(strstr(nuc_mesh_last_error(in), "corner_scale") != NULL);
   rp.fill_holes_perimeter = 0;
   rp.corner_scale = 0;
+  rp.fill_ragged_holes_perimeter = -1;
+  CHECK(nuc_remesh(in, &rp, out, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strstr(nuc_mesh_last_error(in), "fill_ragged_holes_perimeter") != NULL);
+  rp.fill_ragged_holes_perimeter = 0;
   /* cancel at the first progress call: NUC_ERROR_CANCELLED, the output left as it was */
   {
     const size_t faces = nuc_mesh_face_count(out);

@@ -548,6 +548,38 @@ TEST_CASE("remesh: fill_holes_perimeter closes the holes up to that perimeter, a
   }
 }
 
+TEST_CASE("remesh: fill_ragged_holes_perimeter closes ragged rims only") {
+  // a 40 x 40 plate with a 2 x 2 square hole (its rim turns by 2 pi) and a staircase of 5
+  // cells (12 right-angle turns either way, 5 pi); both are shorter than the ragged limit,
+  // only the staircase is ragged
+  const Mesh g = nuctest::flat_grid(40, 40);
+  std::vector<char> cut(size_t(40 * 40), 0);
+  for (int di = 0; di < 2; ++di)
+    for (int dj = 0; dj < 2; ++dj) cut[size_t((8 + di) + 40 * (8 + dj))] = 1;
+  for (const auto& c : {std::pair<int, int>{20, 20}, {21, 20}, {21, 21}, {22, 21}, {22, 22}})
+    cut[size_t(c.first + 40 * c.second)] = 1;
+  Mesh in;
+  in.positions = g.positions;
+  for (Index f = 0; f < g.num_faces(); ++f)
+    if (!cut[size_t(f / 2)]) in.add_face(g.face_begin(f), g.face_size(f));
+  REQUIRE(topology_of(in).boundary_loops == 3);
+  RemeshParams p;
+  p.target_edge_length = 0.06;
+  p.fill_ragged_holes_perimeter = 1e9;
+  Mesh out;
+  nuc::RemeshReport rep;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  CHECK(rep.holes_filled == 1);
+  CHECK(topology_of(out).boundary_loops == 2);
+  // the area closed is the staircase's (5 cells), not the square's (4)
+  CHECK(out.area() == doctest::Approx(1.0 - 4 * 0.025 * 0.025).epsilon(1e-3));
+  p.fill_holes_perimeter = 1e9;  // any hole
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  CHECK(rep.holes_filled == 2);
+  p.fill_ragged_holes_perimeter = -1;
+  CHECK(nuc::remesh(in, p, out).code == Code::invalid_argument);
+}
+
 TEST_CASE("remesh: a closed hole's fan makes no feature, even where its rim is sharp") {
   // a cone of slope 70 degrees cut off at r = 0.2: the fan closing the top is flat, 70
   // degrees off the faces around it, which the feature test (60) would otherwise keep

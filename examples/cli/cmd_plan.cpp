@@ -92,8 +92,8 @@ int cmd_plan(const Args& args) {
       "  Writes OUTDIR/path.csv, skeleton.csv, remeshed.ply, surface.ply, coverage.ply\n"
       "  (samples coloured by count: red 0, grey 1, blue 2, dark blue 3+) and metrics.json\n"
       "  (the keys of nuc eval --json, plus parameters, seeds and stage timings).\n"
-      "  A mesh's holes with a perimeter up to max(2 pi r, 4 L) are closed before remeshing\n"
-      "  (--keep-holes: none), and boundary corners kept K L apart (--corner-scale, default\n"
+      "  A mesh's holes with a perimeter up to 2 pi r, and ragged ones (scans) up to\n"
+      "  max(2 pi r, 4 L), are closed before remeshing (--keep-holes: none), and boundary corners kept K L apart (--corner-scale, default\n"
       "  0.5; 0 = every sharp turn); a mesh that stays far finer than L is reported as a warning.\n";
   if (wants_help(args)) { std::fputs(usage, stdout); return 0; }
   std::string surface_arg = "saddle-middle", outdir;
@@ -275,10 +275,9 @@ int cmd_plan(const Args& args) {
   std::printf("wrote %spath.csv, skeleton.csv, remeshed.ply, %scoverage.ply, metrics.json\n", dir.c_str(),
               res.surface_mesh.empty() ? "" : "surface.ply, ");
   if (res.holes_filled > 0)
-    std::fprintf(stderr, "note: closed %d hole%s of perimeter <= %.4g (the larger of %.3g r and %.3g L) before remeshing\n",
-                 int(res.holes_filled), res.holes_filled == 1 ? "" : "s",
-                 std::max(pp.fill_holes_rel * pp.tool.radius, pp.fill_holes_edges * res.edge_length), pp.fill_holes_rel,
-                 pp.fill_holes_edges);
+    std::fprintf(stderr, "note: closed %d hole%s before remeshing: perimeter <= %.4g (%.3g r), or ragged and <= %.4g (%.3g L)\n",
+                 int(res.holes_filled), res.holes_filled == 1 ? "" : "s", pp.fill_holes_rel * pp.tool.radius, pp.fill_holes_rel,
+                 std::max(pp.fill_holes_rel * pp.tool.radius, pp.fill_holes_edges * res.edge_length), pp.fill_holes_edges);
   for (const std::string& w : res.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return 0;
 }

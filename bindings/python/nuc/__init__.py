@@ -849,7 +849,7 @@ if _has("nuc_remesh"):
         _fields_ = [("struct_size", _u32), ("target_edge_length", _dbl), ("iterations", _i32),
                     ("feature_angle_deg", _dbl), ("corner_angle_deg", _dbl), ("project", _i32),
                     ("max_faces", ctypes.c_uint64), ("progress", _PROGRESS), ("progress_user", _vp),
-                    ("fill_holes_perimeter", _dbl), ("corner_scale", _dbl)]
+                    ("fill_holes_perimeter", _dbl), ("corner_scale", _dbl), ("fill_ragged_holes_perimeter", _dbl)]
 
     class _RemeshReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("input_faces", _i32), ("output_faces", _i32),
@@ -873,7 +873,7 @@ if _has("nuc_remesh"):
     def _remesh(self, target_edge_length, progress=None, **options):
         """Isotropic remeshing (paper Step 1): a new triangle Mesh with edges of about
         target_edge_length. Options: iterations, feature_angle_deg, corner_angle_deg,
-        project, max_faces, fill_holes_perimeter, corner_scale. progress(stage, fraction) returning True cancels (raises
+        project, max_faces, fill_holes_perimeter, fill_ragged_holes_perimeter, corner_scale. progress(stage, fraction) returning True cancels (raises
         Cancelled). The new mesh gets `remesh_report` (a dict)."""
         p = _RemeshParams()
         _lib.nuc_remesh_params_default(ctypes.byref(p))
