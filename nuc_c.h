@@ -278,7 +278,7 @@ typedef struct nuc_remesh_params {
   nuc_progress_fn progress;  /* may be NULL; once per iteration, stage "remesh" */
   void* progress_user;
   double fill_holes_perimeter; /* close holes with a perimeter up to this first (mesh units): 0 = none */
-  double corner_scale;         /* turn corners at least this far apart along their polyline: 0 = all */
+  double corner_scale;         /* boundary turn corners at least this far apart along it: 0 = all */
   double fill_ragged_holes_perimeter; /* also close holes up to this whose rim turns > 3 pi: 0 = none */
 } nuc_remesh_params;
 typedef struct nuc_remesh_report {
@@ -520,8 +520,8 @@ typedef struct nuc_plan_params {
   int32_t grid_adaptive_rows;      /* rows per column from the column's own width: 1 */
   /* mesh surfaces: holes with a perimeter up to fill_holes_rel r, and ragged ones (rims
    * turning > 3 pi) up to max(that, fill_holes_edges L), are closed before remeshing (2 pi,
-   * 4; 0 and 0 keep them all); corners of boundaries
-   * and features kept corner_scale_rel L apart (0.5; 0 = every sharp turn) */
+   * 4; 0 and 0 keep them all); turn corners of boundaries kept corner_scale_rel L apart
+   * along them (0.5; 0 = every sharp turn) */
   double fill_holes_rel, fill_holes_edges, corner_scale_rel;
 } nuc_plan_params;
 typedef struct nuc_plan_result {

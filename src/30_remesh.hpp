@@ -17,11 +17,12 @@ struct RemeshParams {
   /// this (degrees, in (0, 180]) is a corner and stays put, like vertices where != 2
   /// feature/boundary edges meet.
   double corner_angle_deg = 60;
-  /// With corner_scale > 0 (mesh units), corners from turns (not junctions or ends) are kept
-  /// at least corner_scale apart along their polyline, the sharpest first: the zigzags of a
-  /// ragged (scanned) boundary and the rims of holes a few L round then fix only a few
+  /// With corner_scale > 0 (mesh units), corners from turns of boundaries (not junctions,
+  /// ends, or feature polylines: those are the part's own shape) are kept at least
+  /// corner_scale apart along their loop, the sharpest at that scale first: the zigzags of
+  /// a ragged (scanned) boundary and the rims of holes a few L round then fix only a few
   /// vertices instead of forcing edges far shorter than L. 0 (the default): every vertex
-  /// turning by more than corner_angle_deg is a corner. plan_path() uses L.
+  /// turning by more than corner_angle_deg is a corner. plan_path() uses L / 2.
   double corner_scale = 0;
   /// Project relaxed vertices back onto the input triangles (closest point within the
   /// vertex's feature-bounded patch). false leaves them in the tangent plane; feature and
@@ -411,7 +412,10 @@ class Remesher {
         const Vec3 d1 = (P[v] - P[other(vs[vs_start[v]], v)]).normalized();
         const Vec3 d2 = (P[other(vs[vs_start[v] + 1], v)] - P[v]).normalized();
         c = d1.dot(d2) < cos_corner;
-        if (c && corner_scale > 0) {
+        // spacing applies to boundaries (the ragged rims of scans); a feature polyline's
+        // corners are the part's own shape and stay as the turn at the vertex says
+        const bool on_boundary = opp[seg_h[vs[vs_start[v]]]] == kNone && opp[seg_h[vs[vs_start[v] + 1]]] == kNone;
+        if (c && corner_scale > 0 && on_boundary) {
           // ranked by the turn between the chords to the points half the scale away: a real
           // corner turns as much there, the tooth of a zigzag much less
           const Vec3 e1 = (P[v] - along(v, vs[vs_start[v]], 0.5 * corner_scale)).normalized();

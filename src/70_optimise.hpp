@@ -466,8 +466,8 @@ struct PlanParams {
   /// evaluation still samples the surface as it is.
   double fill_holes_rel = 2 * 3.14159265358979323846;
   double fill_holes_edges = 4;
-  /// RemeshParams::corner_scale, relative to L (replaces it when > 0): corners of boundaries
-  /// and features at least this far apart along them, so the zigzags of a ragged boundary
+  /// RemeshParams::corner_scale, relative to L (replaces it when > 0): turn corners of
+  /// boundaries at least this far apart along them, so the zigzags of a ragged boundary
   /// fix few vertices. 0.5: half an edge apart (1 plans the frontal bunny at a lower Cost,
   /// 0.023 against 0.027, but with a spot covered 5 times; 0.5 keeps its Max at 3).
   double corner_scale_rel = 0.5;
