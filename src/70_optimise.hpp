@@ -1459,23 +1459,14 @@ uint64_t plan_eval_seed(uint64_t seed) { return detail::mix_seed(seed, 2); }
 uint64_t plan_search_seed(uint64_t seed) { return detail::mix_seed(seed, 3); }
 
 namespace detail {
-// Total length of the edges of m used by one face only (open boundaries).
+// Total length of the edges of m used by one face only (open boundaries; 0 if m is not a
+// valid manifold, which a remeshed mesh always is).
 inline double boundary_length(const Mesh& m) {
-  std::vector<uint64_t> keys;
-  keys.reserve(m.face_indices.size());
-  for (Index f = 0; f < m.num_faces(); ++f)
-    for (Index i = 0, n = m.face_size(f); i < n; ++i) {
-      const uint32_t a = uint32_t(m.face_vertex(f, i)), b = uint32_t(m.face_vertex(f, (i + 1) % n));
-      keys.push_back((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
-    }
-  std::sort(keys.begin(), keys.end());
+  Adjacency adj;
+  if (!build_adjacency(m, adj)) return 0;
   double len = 0;
-  for (size_t i = 0; i < keys.size();) {
-    size_t j = i;
-    while (j < keys.size() && keys[j] == keys[i]) ++j;
-    if (j - i == 1) len += (m.positions[Index(keys[i] >> 32)] - m.positions[Index(keys[i] & 0xffffffffu)]).norm();
-    i = j;
-  }
+  for (Index h = 0; h < m.num_halfedges(); ++h)
+    if (adj.opposite[h] == kNone) len += (m.positions[adj.target(m, h)] - m.positions[adj.source(m, h)]).norm();
   return len;
 }
 }  // namespace detail
