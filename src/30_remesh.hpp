@@ -148,11 +148,18 @@ class Remesher {
   std::vector<Index> fpatch;
 
   // input reference: triangles by patch, one search tree per patch
-  std::vector<Index> tri_patch, tri_local, patch_first, patch_tris;
+  std::vector<Index> tri_patch, patch_first, patch_tris;
   std::vector<TriangleTree> trees;     // per patch, built when first needed (fallback)
   std::vector<char> tree_built;
-  std::vector<Vec3> in_pts;
-  std::vector<Index> in_corner, in_nb;  // input corners; triangle across each edge within the patch
+  // The input's positions and triangle corners: views of the caller's mesh when it is a
+  // plain triangle mesh whose vertices are all used (no copy: fewer fresh pages to fault
+  // in), else of the *_own_ copies.
+  const Vec3* in_pts = nullptr;
+  const Index* in_corner = nullptr;
+  Index n_in_pts = 0, n_in_tris = 0;
+  std::vector<Vec3> in_pts_own_;
+  std::vector<Index> in_corner_own_;
+  std::vector<Index> in_nb;  // per input half-edge: the triangle across it within the patch
   std::vector<Index> in_vstart, in_vtris;  // input half-edges by source vertex (compressed rows)
   // polylines: ordered points with cumulative arc length
   struct Line { Index first = 0, count = 0; bool closed = false; Index v_begin = kNone, v_end = kNone; double length = 0; };
@@ -230,17 +237,35 @@ class Remesher {
       for (Index i = 0; i < m.face_size(f); ++i) vmap[m.face_vertex(f, i)] = 0;
     }
     Index nv = 0;
-    in_pts.clear();
-    in_pts.reserve(m.positions.size());
     for (Index v = 0; v < m.num_vertices(); ++v)
-      if (vmap[v] == 0) { vmap[v] = nv++; in_pts.push_back(m.positions[v]); }
+      if (vmap[v] == 0) vmap[v] = nv++;
     corner.resize(3 * ntri);
     Index* c = corner.data();
     for (Index f = 0; f < m.num_faces(); ++f) {
       const Index* fi = m.face_begin(f);
       for (Index i = 1; i + 1 < m.face_size(f); ++i) { *c++ = vmap[fi[0]]; *c++ = vmap[fi[i]]; *c++ = vmap[fi[i + 1]]; }
     }
-    P = in_pts;
+    n_in_pts = nv;
+    n_in_tris = Index(ntri);
+    if (nv == m.num_vertices()) {
+      in_pts = m.positions.data();
+      P.assign(m.positions.begin(), m.positions.end());
+    } else {
+      in_pts_own_.clear();
+      for (Index v = 0; v < m.num_vertices(); ++v)
+        if (vmap[v] != kNone) in_pts_own_.push_back(m.positions[v]);
+      in_pts = in_pts_own_.data();
+      P = in_pts_own_;
+    }
+    // the fan triangulation is the input's own index array when every face is a triangle
+    const bool same_corners = ntri == size_t(m.num_faces()) && nv == m.num_vertices() && m.face_offsets[0] == 0 &&
+                              m.face_indices.size() == 3 * ntri;
+    if (same_corners) {
+      in_corner = m.face_indices.data();
+    } else {
+      in_corner_own_ = corner;
+      in_corner = in_corner_own_.data();
+    }
     opp.assign(corner.size(), kNone);
     hline.resize(corner.size());
     // outgoing half-edges bucketed by source vertex (kept: the projection walks use it)
@@ -508,6 +533,7 @@ class Remesher {
     fpatch.assign(size_t(nf), kNone);
     Index np = 0;
     std::vector<Index> queue;
+    queue.reserve(size_t(nf));
     for (Index f0 = 0; f0 < nf; ++f0) {
       if (fpatch[f0] != kNone) continue;
       fpatch[f0] = np;
@@ -527,19 +553,16 @@ class Remesher {
     for (Index f = 0; f < nf; ++f) ++patch_first[fpatch[f] + 1];
     for (Index p = 0; p < np; ++p) patch_first[p + 1] += patch_first[p];
     patch_tris.resize(size_t(nf));
-    tri_local.resize(size_t(nf));
     {
       std::vector<Index> fill(patch_first.begin(), patch_first.end() - 1);
       for (Index f = 0; f < nf; ++f) {
         const Index p = fpatch[f];
-        tri_local[f] = fill[p] - patch_first[p];
         patch_tris[fill[p]++] = f;
       }
     }
     trees.resize(size_t(np));
     tree_built.assign(size_t(np), 0);
     // a copy of the input for walks: corners, positions, neighbours inside the patch
-    in_corner = corner;
     in_nb.resize(corner.size());
     for (Index h = 0; h < Index(corner.size()); ++h)
       in_nb[h] = (opp[h] == kNone || is_feat[h]) ? kNone : opp[h] / 3;
@@ -591,7 +614,7 @@ class Remesher {
     if (!tree_built[p]) {
       // local vertex ids in order of first use (a linear pass, no sorting)
       std::vector<Index>& local = vmap_tree_;
-      local.assign(in_pts.size(), kNone);
+      local.assign(size_t(n_in_pts), kNone);
       std::vector<Vec3> lp;
       std::vector<std::array<Index, 3>> lt;
       lt.reserve(size_t(patch_first[p + 1] - patch_first[p]));
@@ -1380,7 +1403,7 @@ class Remesher {
   // output vertices) and opens no gap elsewhere (the old fan stays within kNearCut L of
   // the new one, the old position within half the miss).
   void far_pass() {
-    const Index nvi = Index(in_pts.size()), nti = Index(in_corner.size() / 3);
+    const Index nvi = n_in_pts, nti = n_in_tris;
     const double s_min = std::pow(std::sin(kFarAngle), 2);
     const double far2 = kFarCut * kFarCut * L * L, cut2 = kNearCut * kNearCut * L * L;
     const double s_near = std::pow(std::sin(kNearAngle), 2);
@@ -1392,6 +1415,7 @@ class Remesher {
     // from the input triangles under the output vertices (no spatial search needed)
     owner_.assign(size_t(nti), kNone);
     queue_.clear();
+    queue_.reserve(size_t(nti));  // each input triangle enters once: no regrowth into fresh pages
     for (Index f = 0; f < num_faces(); ++f) {
       if (face_dead(f)) continue;
       for (int k = 0; k < 3; ++k) {
@@ -2141,11 +2165,17 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
                                             std::to_string(estimate) + " faces, more than max_faces = " +
                                             std::to_string(prm.max_faces));
   const size_t ntri = ntri_in + size_t(work.num_faces() - in.num_faces());
-  // room for the largest the mesh gets (input + expected output) before anything is filled
+  // Room for the largest the mesh gets before anything is filled: the first split pass
+  // can add half the input again before the collapses (turbine at a coarser L: +40 %),
+  // and a growing vector would copy itself into fresh memory. Reserved memory that is
+  // never written costs no page faults, which are most of a small remesh's cold start.
   detail::Remesher r;
-  const size_t expect = size_t(std::min(estimate, double(prm.max_faces))) + ntri;
+  const size_t expect = size_t(std::min(estimate, double(prm.max_faces))) + 2 * ntri;
+  const size_t expect_v = expect / 2 + size_t(work.num_vertices());
   r.corner.reserve(3 * expect); r.opp.reserve(3 * expect); r.hline.reserve(3 * expect); r.fpatch.reserve(expect);
-  r.P.reserve(expect / 2 + size_t(work.num_vertices()));
+  r.P.reserve(expect_v); r.vout.reserve(expect_v); r.val.reserve(expect_v); r.vflag.reserve(expect_v);
+  r.vhint.reserve(expect_v); r.vt.reserve(expect_v);
+  r.vmap_.reserve(std::max(expect_v, size_t(work.num_vertices()))); r.fmap_.reserve(std::max(expect, size_t(work.num_vertices())));
   Status st = r.build(work);
   if (!st) return st.code == Code::invalid_mesh ? invalid(st) : st;
   RemeshReport rep;
@@ -2158,7 +2188,7 @@ Status remesh(const Mesh& in_given, const RemeshParams& prm, Mesh& out, RemeshRe
   r.high2 = (4.0 / 3.0 * L) * (4.0 / 3.0 * L);
   r.low2 = (0.8 * L) * (0.8 * L);
   r.face_limit = 2 * std::max(prm.max_faces, ntri);
-  r.stamp.assign(r.P.capacity() + 1, 0u);
+  r.stamp.assign(r.P.size() + r.P.size() / 2 + 1, 0u);  // grows where used (collapse_ok, ...)
   for (int it = 0; it < prm.iterations; ++it) {
     if (prm.progress && !prm.progress("remesh", double(it) / prm.iterations))
       return error(Code::cancelled, "remesh: cancelled at iteration " + std::to_string(it));
