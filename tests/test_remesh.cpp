@@ -646,6 +646,47 @@ TEST_CASE("remesh: corner_scale keeps corners an edge apart on a ragged boundary
   CHECK(nuc::remesh(in, p, scaled).code == Code::invalid_argument);
 }
 
+TEST_CASE("remesh: corner_scale spaces boundary corners only, not a feature polyline's") {
+  // An L-shaped part: the sawtooth plate above, and a wall folded up by 90 degrees along its
+  // sawtooth edge. The fold is a feature polyline whose every tooth (turning by 71.5
+  // degrees) is a corner of the part's shape; the wall's free top edge is the same
+  // sawtooth, but a boundary, whose teeth corner_scale may drop.
+  Mesh in = nuctest::flat_grid(60, 60);
+  for (int i = 1; i < 60; i += 2) in.positions[Index(i)].y() = -0.012;
+  const int rows = 6;
+  const double wall = 0.3;
+  for (int k = 1; k <= rows; ++k)
+    for (int i = 0; i <= 60; ++i) in.add_vertex(Vec3(i / 60.0, in.positions[Index(i)].y(), wall * k / rows));
+  auto id = [&](int i, int k) { return k == 0 ? Index(i) : Index(61 * 61 + 61 * (k - 1) + i); };
+  for (int k = 1; k <= rows; ++k)
+    for (int i = 0; i < 60; ++i) in.add_face({id(i + 1, k - 1), id(i, k - 1), id(i, k), id(i + 1, k)});
+  REQUIRE(topology_of(in).boundary_loops == 1);
+  const double L = 0.1;
+  RemeshParams p;
+  p.target_edge_length = L;
+  p.feature_angle_deg = 80;  // the fold (90) is a feature, the wall's seams at the teeth (71.5) are not
+  p.corner_scale = L;
+  Mesh out;
+  nuc::RemeshReport rep;
+  REQUIRE(nuc::remesh(in, p, out, &rep).ok());
+  auto kept = [&](const Vec3& c) {
+    for (const Vec3& q : out.positions)
+      if ((q - c).norm() <= 1e-12) return true;
+    return false;
+  };
+  int fold = 0, top = 0;
+  for (int i = 0; i <= 60; ++i) {
+    fold += kept(in.positions[id(i, 0)]);
+    top += kept(in.positions[id(i, rows)]);
+  }
+  INFO("fold vertices kept " << fold << " of 61, top edge " << top << " of 61, corners " << rep.corners);
+  CHECK(fold == 61);
+  CHECK(top <= 20);
+  const nuc::Topology t = topology_of(out);
+  CHECK(t.boundary_loops == 1);
+  CHECK(t.components == 1);
+}
+
 TEST_CASE("remesh: cube keeps its 12 sharp edges and 8 corners") {
   const Mesh in = cube(6);
   Expect e;
