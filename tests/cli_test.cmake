@@ -31,6 +31,13 @@ file(WRITE ${WORK}/bad.obj "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
 run(1 "out of range|9" info ${WORK}/bad.obj)
 file(WRITE ${WORK}/bowtie.obj "v 0 0 0\nv 1 0 0\nv 1 1 0\nv -1 0 0\nv -1 -1 0\nf 1 2 3\nf 1 4 5\n")
 run(1 "non-manifold vertex" info ${WORK}/bowtie.obj)
+# two triangles of a square, the second flipped: named once, and plan / remesh point to the repair
+file(WRITE ${WORK}/flipped.obj "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 4 3\n")
+run(1 "\n  inconsistent orientation: faces 0 and 1" info ${WORK}/flipped.obj)
+run(1 "inconsistent orientation.*hint: `nuc convert IN FIXED.ply --repair`" plan ${WORK}/flipped.obj -r 0.1 -o ${WORK}/flipped_plan)
+run(1 "inconsistent orientation.*hint: `nuc convert" remesh ${WORK}/flipped.obj ${WORK}/f2.obj --edge 0.2)
+run(0 "1 faces flipped" convert ${WORK}/flipped.obj ${WORK}/fixed.obj --repair)
+run(0 "problems: +none" info ${WORK}/fixed.obj)
 # skeleton
 run(0 "930 sub-facets" skeleton ${SADDLE} -o ${WORK}/path.csv --subfacets ${WORK}/ids.csv)
 file(STRINGS ${WORK}/path.csv lines)

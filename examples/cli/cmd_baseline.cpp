@@ -51,7 +51,7 @@ int cmd_baseline(const Args& args) {
   if (!nuc::parse_baseline_kind(pos[0], kind)) return fail("baseline", "KIND must be boustrophedon or spiral, got '" + pos[0] + "'", 2);
   if (!have_r) return fail("baseline", "needs the tool radius -r R (metres)", 2);
   std::unique_ptr<nuc::Surface> surface;
-  if (nuc::Status st = load_surface(pos[1], surface); !st) return fail("baseline", st.message);
+  if (nuc::Status st = load_surface(pos[1], surface); !st) return fail_status("baseline", st);
   nuc::Path path;
   nuc::BaselineInfo info;
   if (nuc::Status st = nuc::baseline_path(kind, *surface, bp, path, &info); !st) return fail("baseline", st.message);

@@ -57,7 +57,7 @@ int cmd_eval(const Args& args) {
   if (pos.size() != 2) return fail("eval", std::string("needs SURFACE and PATH.csv\n") + usage, 2);
   if (!have_r || !have_d) return fail("eval", "needs the tool: -r RADIUS and -d DEPTH (metres)", 2);
   std::unique_ptr<nuc::Surface> surface;
-  if (nuc::Status st = load_surface(pos[0], surface); !st) return fail("eval", st.message);
+  if (nuc::Status st = load_surface(pos[0], surface); !st) return fail_status("eval", st);
   nuc::Path path;
   if (nuc::Status st = nuc::read_path_csv(pos[1], path); !st) return fail("eval", st.message);
   ep.keep_samples = !counts_file.empty();

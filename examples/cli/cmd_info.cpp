@@ -31,7 +31,12 @@ int cmd_info(const Args& args) {
     return 0;
   }
   std::printf("problems:    %zu\n", rep.total);
-  for (const auto& p : rep.problems) std::printf("  %s: %s\n", nuc::problem_kind_name(p.kind), p.message.c_str());
+  for (const auto& p : rep.problems) {
+    // most messages do not name their kind; some already start with it
+    const std::string kind = nuc::problem_kind_name(p.kind);
+    if (p.message.compare(0, kind.size(), kind) == 0) std::printf("  %s\n", p.message.c_str());
+    else std::printf("  %s: %s\n", kind.c_str(), p.message.c_str());
+  }
   if (rep.total > rep.problems.size()) std::printf("  ... and %zu more\n", rep.total - rep.problems.size());
   return 1;
 }

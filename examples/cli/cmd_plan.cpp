@@ -178,7 +178,7 @@ int cmd_plan(const Args& args) {
     pp.optimise.iterations = size_t(iterations);
   }
   std::unique_ptr<nuc::Surface> surface;
-  if (nuc::Status st = load_surface(surface_arg, surface); !st) return fail("plan", st.message);
+  if (nuc::Status st = load_surface(surface_arg, surface); !st) return fail_status("plan", st);
   std::error_code ec;
   std::filesystem::create_directories(outdir, ec);
   if (ec) return fail("plan", "cannot create directory '" + outdir + "': " + ec.message());
@@ -192,7 +192,7 @@ int cmd_plan(const Args& args) {
   nuc::PlanResult res;
   const nuc::Status st = nuc::plan_path(*surface, pp, res);
   progress.finish();
-  if (!st) return fail("plan", st.message);
+  if (!st) return fail_status("plan", st);
 
   // files
   const std::string dir = outdir + "/";

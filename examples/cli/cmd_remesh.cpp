@@ -56,7 +56,7 @@ int cmd_remesh(const Args& args) {
   if (nuc::Status st = nuc::read_mesh(files[0], in); !st) return fail("remesh", st.message);
   nuc::RemeshReport rep;
   const auto t0 = std::chrono::steady_clock::now();
-  if (nuc::Status st = nuc::remesh(in, p, out, &rep); !st) return fail("remesh", st.message);
+  if (nuc::Status st = nuc::remesh(in, p, out, &rep); !st) return fail_status("remesh", st);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (nuc::Status st = nuc::write_mesh(files[1], out); !st) return fail("remesh", st.message);
   std::printf("wrote %s: %d vertices, %d triangles (input %d triangles) in %.3f s\n", files[1].c_str(),

@@ -25,6 +25,8 @@ NUC_CLI_COMMANDS(NUC_CLI_DECLARE)
 
 /// Prints "nuc CMD: message" on stderr and returns the exit code 2 (bad usage) or 1.
 int fail(const char* cmd, const std::string& msg, int code = 1);
+/// fail() for a library error; an invalid mesh also gets the repair hint (nuc convert --repair).
+int fail_status(const char* cmd, const nuc::Status& st, int code = 1);
 /// True if args contains -h or --help.
 bool wants_help(const Args& args);
 /// Parses a double / integer option value; on failure prints an error and returns false.

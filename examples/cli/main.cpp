@@ -10,6 +10,13 @@ int fail(const char* cmd, const std::string& msg, int code) {
   std::fprintf(stderr, "nuc %s: %s\n", cmd, msg.c_str());
   return code;
 }
+int fail_status(const char* cmd, const nuc::Status& st, int code) {
+  if (st.code != nuc::Code::invalid_mesh) return fail(cmd, st.message, code);
+  // the usual defects of exported meshes (flipped faces, duplicates, unwelded seams,
+  // slivers) are what repair() fixes; the library itself never changes its input
+  return fail(cmd, st.message + "\n  hint: `nuc convert IN FIXED.ply --repair` welds coincident vertices, drops degenerate and "
+                                "duplicate faces and orients the faces consistently (it prints what it changed)", code);
+}
 bool wants_help(const Args& args) {
   for (const auto& a : args) if (a == "-h" || a == "--help") return true;
   return false;
