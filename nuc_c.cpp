@@ -177,6 +177,7 @@ nuc_status nuc_mesh_set_repaired(nuc_mesh* m, const double* xyz, size_t nv, cons
     rp.orient = p.orient != 0;
     rp.drop_unreferenced = p.drop_unreferenced != 0;
     rp.drop_non_finite = p.drop_non_finite != 0;
+    rp.split_non_manifold_vertices = p.split_non_manifold_vertices != 0;
     nuc::Mesh out;
     nuc::RepairReport rep;
     nuc::Status st = nuc::repair(raw, out, rp, &rep);
@@ -264,6 +265,7 @@ void nuc_repair_params_default(nuc_repair_params* p) {
   p->weld_tolerance = d.weld_tolerance;
   p->weld = d.weld; p->drop_degenerate = d.drop_degenerate; p->drop_duplicates = d.drop_duplicates;
   p->orient = d.orient; p->drop_unreferenced = d.drop_unreferenced; p->drop_non_finite = d.drop_non_finite;
+  p->split_non_manifold_vertices = d.split_non_manifold_vertices;
 }
 
 nuc_status nuc_mesh_validate_arrays(nuc_mesh* m, const double* xyz, size_t nv, const int32_t* idx, size_t nf,

@@ -149,10 +149,11 @@ typedef struct nuc_repair_params {
   uint32_t struct_size;
   double weld_tolerance; /* absolute; 0 = exact coincidence */
   int32_t weld, drop_degenerate, drop_duplicates, orient, drop_unreferenced, drop_non_finite; /* booleans */
+  int32_t split_non_manifold_vertices; /* boolean: a copy of a vertex per extra fan of its faces (appended: callers with an older, smaller struct_size get the default, 1) */
 } nuc_repair_params;
 NUC_API void nuc_repair_params_default(nuc_repair_params* params);
 /** Sets unvalidated raw arrays through the opt-in repair (weld, drop degenerate and
- *  duplicate faces, orient consistently). *report_out (may be NULL) receives a summary
+ *  duplicate faces, orient consistently, split non-manifold vertices). *report_out (may be NULL) receives a summary
  *  string valid until the next call on this mesh. */
 NUC_API nuc_status nuc_mesh_set_repaired(nuc_mesh* mesh, const double* xyz, size_t num_vertices,
                                          const int32_t* indices, size_t num_faces, const int32_t* face_sizes,

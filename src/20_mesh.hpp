@@ -118,11 +118,16 @@ struct RepairParams {
   bool orient = true;            ///< flip faces to a consistent orientation per component
   bool drop_unreferenced = true;
   bool drop_non_finite = true;   ///< drop faces touching NaN/Inf vertices
+  /// A vertex whose faces form several fans (two cones touching at their tips, a
+  /// bow-tie) gets one copy per extra fan, at the same position: the surface is unchanged
+  /// and every vertex is manifold.
+  bool split_non_manifold_vertices = true;
 };
 struct RepairReport {
   size_t welded_vertices = 0, dropped_degenerate = 0, dropped_duplicates = 0, dropped_bad_index = 0;
   size_t flipped_faces = 0, dropped_unreferenced = 0, dropped_non_finite = 0;
   size_t non_manifold_edges_split = 0;   ///< faces removed to make edges manifold
+  size_t non_manifold_vertices_split = 0;  ///< vertex copies added, one per extra fan
   std::string summary() const;
 };
 /// Returns a repaired copy in `out` (the input is not modified). Non-orientable
@@ -525,6 +530,7 @@ std::string RepairReport::summary() const {
   item(dropped_duplicates, "duplicate faces dropped");
   item(non_manifold_edges_split, "faces dropped at non-manifold edges");
   item(flipped_faces, "faces flipped");
+  item(non_manifold_vertices_split, "vertex copies made at non-manifold vertices");
   item(dropped_unreferenced, "unreferenced vertices dropped");
   return s.empty() ? "nothing to repair" : s;
 }
@@ -693,14 +699,59 @@ Status repair(const Mesh& in, Mesh& out, const RepairParams& p, RepairReport* re
     for (size_t f = 0; f < faces.size(); ++f)
       if (flip[f] == 1) { std::reverse(faces[f].begin(), faces[f].end()); ++rep.flipped_faces; }
   }
-  // 6. output, dropping unreferenced vertices
+  // 6. non-manifold vertices: the corners at a vertex fall into fans, two corners being
+  // in one fan when their faces share an edge at the vertex (edges have at most two faces
+  // by now); each fan after the first, in corner order, gets a copy of the vertex
+  std::vector<Index> copy_of;  // vertex nv + k is a copy of copy_of[k]
+  if (p.split_non_manifold_vertices) {
+    std::vector<size_t> first(faces.size() + 1, 0);
+    for (size_t f = 0; f < faces.size(); ++f) first[f + 1] = first[f] + faces[f].size();
+    std::vector<size_t> root(first.back());
+    for (size_t c = 0; c < root.size(); ++c) root[c] = c;
+    auto find = [&](size_t c) {
+      while (root[c] != c) c = root[c] = root[root[c]];
+      return c;
+    };
+    auto corner_at = [&](Index f, Index v) {
+      const std::vector<Index>& c = faces[size_t(f)];
+      return first[size_t(f)] + size_t(std::find(c.begin(), c.end(), v) - c.begin());
+    };
+    for (size_t i = 0; i < uses.size();) {
+      size_t j = i;
+      while (j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
+      if (j - i == 2)
+        for (Index v : {uses[i].a, uses[i].b}) {
+          const size_t x = find(corner_at(uses[i].face, v)), y = find(corner_at(uses[i + 1].face, v));
+          if (x != y) root[std::max(x, y)] = std::min(x, y);  // the lowest corner names its fan
+        }
+      i = j;
+    }
+    // per vertex, the fan of its first corner keeps it
+    std::vector<size_t> keeper(size_t(nv), SIZE_MAX);
+    std::vector<Index> copy_for_fan(root.size(), kNone);  // by fan root: the copy's id
+    for (size_t f = 0; f < faces.size(); ++f)
+      for (size_t i = 0; i < faces[f].size(); ++i) {
+        const Index v = faces[f][i];
+        const size_t r = find(first[f] + i);
+        if (keeper[size_t(v)] == SIZE_MAX) keeper[size_t(v)] = r;
+        if (keeper[size_t(v)] == r) continue;
+        if (copy_for_fan[r] == kNone) {
+          copy_for_fan[r] = nv + Index(copy_of.size());
+          copy_of.push_back(v);
+        }
+        faces[f][i] = copy_for_fan[r];
+      }
+    rep.non_manifold_vertices_split = copy_of.size();
+  }
+  // 7. output, dropping unreferenced vertices
   out.clear();
-  std::vector<Index> new_id(size_t(nv), kNone);
+  std::vector<Index> new_id(size_t(nv) + copy_of.size(), kNone);
+  auto position = [&](Index v) -> const Vec3& { return in.positions[v < nv ? v : copy_of[size_t(v - nv)]]; };
   if (!p.drop_unreferenced)
     for (Index v = 0; v < nv; ++v) if (rep_of[v] == v) new_id[v] = out.add_vertex(in.positions[v]);
   for (auto& c : faces) {
     for (Index& v : c) {
-      if (new_id[v] == kNone) new_id[v] = out.add_vertex(in.positions[v]);
+      if (new_id[v] == kNone) new_id[v] = out.add_vertex(position(v));
       v = new_id[v];
     }
     out.add_face(c.data(), Index(c.size()));
@@ -708,7 +759,7 @@ Status repair(const Mesh& in, Mesh& out, const RepairParams& p, RepairReport* re
   if (p.drop_unreferenced) {
     Index distinct = 0;
     for (Index v = 0; v < nv; ++v) distinct += rep_of[v] == v;
-    rep.dropped_unreferenced = size_t(distinct - out.num_vertices());
+    rep.dropped_unreferenced = size_t(distinct + Index(copy_of.size()) - out.num_vertices());
   }
   if (report) *report = rep;
   return Status::Ok();

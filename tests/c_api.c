@@ -167,6 +167,19 @@ int main(void) {
     CHECK(nuc_mesh_vertex_count(mesh) == 4);
     CHECK(nuc_mesh_face_count(mesh) == 2);
     CHECK(report != NULL && strstr(report, "welded") != NULL);
+    /* a bow-tie (two triangles sharing a corner): invalid as it is, split by the repair,
+     * kept invalid with split_non_manifold_vertices = 0 */
+    {
+      const double bow[5][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {-1, 0, 0}, {-1, -1, 0}};
+      const int32_t bow_tris[6] = {0, 1, 2, 0, 3, 4};
+      CHECK(nuc_mesh_set(mesh, &bow[0][0], 5, bow_tris, 2, NULL, 3) == NUC_ERROR_INVALID_MESH);
+      CHECK(nuc_mesh_set_repaired(mesh, &bow[0][0], 5, bow_tris, 2, NULL, 3, &rp, &report) == NUC_OK);
+      CHECK(nuc_mesh_vertex_count(mesh) == 6);
+      CHECK(report != NULL && strstr(report, "vertex copies") != NULL);
+      rp.split_non_manifold_vertices = 0;
+      CHECK(nuc_mesh_set_repaired(mesh, &bow[0][0], 5, bow_tris, 2, NULL, 3, &rp, &report) == NUC_ERROR_INVALID_MESH);
+      rp.split_non_manifold_vertices = 1;
+    }
   }
   nuc_mesh_destroy(mesh);
   nuc_path_destroy(path);

@@ -31,6 +31,8 @@ file(WRITE ${WORK}/bad.obj "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
 run(1 "out of range|9" info ${WORK}/bad.obj)
 file(WRITE ${WORK}/bowtie.obj "v 0 0 0\nv 1 0 0\nv 1 1 0\nv -1 0 0\nv -1 -1 0\nf 1 2 3\nf 1 4 5\n")
 run(1 "non-manifold vertex" info ${WORK}/bowtie.obj)
+run(0 "1 vertex copies made at non-manifold vertices" convert ${WORK}/bowtie.obj ${WORK}/bowtie_fixed.obj --repair)
+run(0 "problems: +none" info ${WORK}/bowtie_fixed.obj)
 # two triangles of a square, the second flipped: named once, and plan / remesh point to the repair
 file(WRITE ${WORK}/flipped.obj "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 4 3\n")
 run(1 "\n  inconsistent orientation: faces 0 and 1" info ${WORK}/flipped.obj)

@@ -197,6 +197,53 @@ TEST_CASE("repair: weld with tolerance, Moebius strip is refused") {
   CHECK(st.message.find("orientable") != std::string::npos);
 }
 
+TEST_CASE("repair: a non-manifold vertex gets a copy per extra fan") {
+  // two square pyramids (open at their bases) touching tip to tip: the tip's faces form
+  // two fans; plus a bow-tie of two triangles sharing one corner
+  Mesh m;
+  const Index tip = m.add_vertex(Vec3(0, 0, 0));
+  for (double z : {1.0, -1.0}) {
+    const Index b = m.num_vertices();
+    const Vec3 square[4] = {Vec3(1, 0, z), Vec3(0, 1, z), Vec3(-1, 0, z), Vec3(0, -1, z)};
+    for (const Vec3& c : square) m.add_vertex(c);
+    for (int k = 0; k < 4; ++k) {
+      const Index a = b + k, c = b + (k + 1) % 4;
+      if (z > 0) m.add_face({tip, c, a}); else m.add_face({tip, a, c});
+    }
+  }
+  const Index o = m.add_vertex(Vec3(5, 0, 0));
+  const Index q1 = m.add_vertex(Vec3(6, 0, 0)), q2 = m.add_vertex(Vec3(6, 1, 0));
+  const Index q3 = m.add_vertex(Vec3(4, 0, 0)), q4 = m.add_vertex(Vec3(4, -1, 0));
+  m.add_face({o, q1, q2});
+  m.add_face({o, q3, q4});
+  const Mesh before = m;
+  REQUIRE(!validate(m).ok());
+  Mesh out;
+  RepairReport rep;
+  REQUIRE(repair(m, out, RepairParams{}, &rep).ok());
+  CHECK(rep.non_manifold_vertices_split == 2);
+  CHECK(out.num_vertices() == m.num_vertices() + 2);
+  CHECK(out.num_faces() == m.num_faces());
+  CHECK(validate(out).ok());
+  CHECK(out.area() == doctest::Approx(m.area()));
+  Adjacency adj;
+  REQUIRE(build_adjacency(out, adj).ok());
+  CHECK(compute_topology(out, adj).components == 4);
+  CHECK(rep.summary().find("2 vertex copies") != std::string::npos);
+  // the copies sit where the vertex was
+  int at_tip = 0;
+  for (const Vec3& p : out.positions) at_tip += p == Vec3(0, 0, 0);
+  CHECK(at_tip == 2);
+  CHECK(m.positions == before.positions);
+  CHECK(m.face_indices == before.face_indices);
+  // off: the mesh stays invalid
+  RepairParams keep;
+  keep.split_non_manifold_vertices = false;
+  REQUIRE(repair(m, out, keep, &rep).ok());
+  CHECK(rep.non_manifold_vertices_split == 0);
+  CHECK(!validate(out).ok());
+}
+
 TEST_CASE("repair: non-manifold edge loses its extra faces") {
   Mesh m;
   m.add_vertex(Vec3(0, 0, 0)); m.add_vertex(Vec3(1, 0, 0)); m.add_vertex(Vec3(0, 1, 0));

@@ -6,8 +6,9 @@ int cmd_convert(const Args& args) {
   const char* usage =
       "usage: nuc convert IN OUT [--repair]\n"
       "  Reads IN and writes OUT (.obj .off .stl .ply, chosen by extension). With --repair,\n"
-      "  welds coincident vertices, drops degenerate/duplicate faces and orients consistently,\n"
-      "  printing what it changed. Without it, an invalid mesh is refused.\n";
+      "  welds coincident vertices, drops degenerate/duplicate faces, orients consistently and\n"
+      "  splits non-manifold vertices (a copy per extra fan), printing what it changed. Without\n"
+      "  it, an invalid mesh is refused.\n";
   if (wants_help(args)) { std::fputs(usage, stdout); return 0; }
   std::vector<std::string> files;
   bool do_repair = false;

@@ -15,7 +15,8 @@ int fail_status(const char* cmd, const nuc::Status& st, int code) {
   // the usual defects of exported meshes (flipped faces, duplicates, unwelded seams,
   // slivers) are what repair() fixes; the library itself never changes its input
   return fail(cmd, st.message + "\n  hint: `nuc convert IN FIXED.ply --repair` welds coincident vertices, drops degenerate and "
-                                "duplicate faces and orients the faces consistently (it prints what it changed)", code);
+                                "duplicate faces, orients the faces consistently and splits non-manifold vertices (it "
+                                "prints what it changed)", code);
 }
 bool wants_help(const Args& args) {
   for (const auto& a : args) if (a == "-h" || a == "--help") return true;

@@ -251,7 +251,7 @@ class _Topology(ctypes.Structure):
 class _RepairParams(ctypes.Structure):
     _fields_ = [("struct_size", _u32), ("weld_tolerance", _dbl), ("weld", _i32), ("drop_degenerate", _i32),
                 ("drop_duplicates", _i32), ("orient", _i32), ("drop_unreferenced", _i32),
-                ("drop_non_finite", _i32)]
+                ("drop_non_finite", _i32), ("split_non_manifold_vertices", _i32)]
 
 
 class _SkeletonParams(ctypes.Structure):
@@ -389,8 +389,9 @@ class Mesh(_Handle):
 
     def set(self, vertices, faces, repair=False, **repair_options):
         """Replaces the content. With repair=True the arrays go through the opt-in repair
-        (weld, drop degenerate/duplicate faces, orient); options: weld_tolerance, weld,
-        drop_degenerate, drop_duplicates, orient, drop_unreferenced, drop_non_finite."""
+        (weld, drop degenerate/duplicate faces, orient, split non-manifold vertices); options:
+        weld_tolerance, weld, drop_degenerate, drop_duplicates, orient, drop_unreferenced,
+        drop_non_finite, split_non_manifold_vertices."""
         keep_v, vp, nv = _flat_doubles(vertices, 3, "vertices")
         keep_f, ip, nf, sp, fixed = _faces_arrays(faces)
         if not repair:

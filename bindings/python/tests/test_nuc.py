@@ -144,6 +144,14 @@ class MeshTests(unittest.TestCase):
         self.assertIn("welded", m.repair_report)
         with self.assertRaises(TypeError):
             nuc.Mesh(soup, faces, repair=True, no_such_option=1)
+        bow = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (-1, 0, 0), (-1, -1, 0)]  # two triangles, one shared corner
+        with self.assertRaises(nuc.InvalidMesh):
+            nuc.Mesh(bow, [(0, 1, 2), (0, 3, 4)])
+        m = nuc.Mesh(bow, [(0, 1, 2), (0, 3, 4)], repair=True)
+        self.assertEqual(m.vertex_count, 6)
+        self.assertIn("vertex copies", m.repair_report)
+        with self.assertRaises(nuc.InvalidMesh):
+            nuc.Mesh(bow, [(0, 1, 2), (0, 3, 4)], repair=True, split_non_manifold_vertices=False)
 
     def test_file_round_trip(self):
         v, f = grid(3, 3)
