@@ -524,6 +524,8 @@ typedef struct nuc_plan_params {
    * 4; 0 and 0 keep them all); turn corners of boundaries kept corner_scale_rel L apart
    * along them (0.5; 0 = every sharp turn) */
   double fill_holes_rel, fill_holes_edges, corner_scale_rel;
+  /* NUC_PLAN_WARNING_LOW_COVERAGE below this covered-once fraction (0.8; 0 = never) */
+  double warn_covered_once_below;
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -546,6 +548,10 @@ typedef struct nuc_plan_result {
  * corners, short features or holes hold it finer than the tool, and the path overlaps
  * itself. Repair the mesh or close its holes (fill_holes_rel, fill_holes_edges). */
 #define NUC_PLAN_WARNING_MESH_FINER_THAN_EDGE 1u
+/* The fresh evaluation covers less than warn_covered_once_below of the surface exactly
+ * once: the tool is large against thin parts, tight bends or small features. A smaller
+ * tool, or the parts planned one at a time. */
+#define NUC_PLAN_WARNING_LOW_COVERAGE 2u
 NUC_API void nuc_plan_params_default(nuc_plan_params* params);
 /** Plans a coverage path on `surface`: out_path gets the optimised path; `result` (may be
  *  NULL) the figures; out_skeleton and out_mesh (may be NULL) the skeleton before

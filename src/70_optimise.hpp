@@ -471,6 +471,12 @@ struct PlanParams {
   /// fix few vertices. 0.5: half an edge apart (1 plans the frontal bunny at a lower Cost,
   /// 0.023 against 0.027, but with a spot covered 5 times; 0.5 keeps its Max at 3).
   double corner_scale_rel = 0.5;
+  /// A plan whose fresh evaluation covers less than this fraction of the surface exactly
+  /// once gets the warning plan_warning_low_coverage (0 = never). 0.8: about the
+  /// boustrophedon's 80.9 % on the paper's flat saddle, well below what the defaults reach on
+  /// surfaces the tool fits (96-99 % on the benchmark surfaces); below it the tool is
+  /// usually too large for parts of the surface.
+  double warn_covered_once_below = 0.8;
   /// Remeshing (paper Step 1); its target edge length is set by the plan. A MeshSurface is
   /// always remeshed from its own mesh. Other surfaces are remeshed from their
   /// tessellation at edge min(L/4, r/5) (isotropic in 3-D: the saddles' own tessellation
@@ -503,6 +509,11 @@ enum PlanWarning : uint32_t {
   /// corners, short features or small holes hold it finer than L, and the path overlaps
   /// itself. A smaller tool, or repair the mesh and close its holes (fill_holes_rel).
   plan_warning_mesh_finer_than_edge = 1u,
+  /// The fresh evaluation covers less than PlanParams::warn_covered_once_below of the
+  /// surface exactly once: the tool is large against thin parts, tight bends or small
+  /// features (a 20 cm tool on a 1 m armadillo covers 29 % once). A smaller tool, or the
+  /// parts planned one at a time.
+  plan_warning_low_coverage = 2u,
 };
 
 struct PlanResult {
@@ -1494,6 +1505,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (!(prm.fill_holes_rel >= 0) || !std::isfinite(prm.fill_holes_rel) || !(prm.fill_holes_edges >= 0) ||
       !std::isfinite(prm.fill_holes_edges))
     return error(Code::invalid_argument, "plan: fill_holes_rel and fill_holes_edges must be >= 0 and finite (0 and 0 = keep every hole)");
+  if (!(prm.warn_covered_once_below >= 0 && prm.warn_covered_once_below <= 1))
+    return error(Code::invalid_argument, "plan: warn_covered_once_below must lie in [0, 1] (0 = never warn)");
   if (!(surface.area() > 0)) return error(Code::invalid_argument, "plan: surface '" + surface.name() + "' has no area");
   const double r = tool.radius;
   {
@@ -1761,6 +1774,17 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     ep.keep_samples = false;
     if (Status st = evaluate_coverage(surface, skeleton, ep, res.skeleton_eval); !st) return st;
     res.timings.evaluate = detail::seconds_since(t);
+  }
+  if (res.eval.C < prm.warn_covered_once_below) {
+    char b[400];
+    std::snprintf(b, sizeof b,
+                  "only %.1f %% of the surface is covered exactly once (uncovered %.1f %%, overlapped %.1f %%, up to %d "
+                  "times): the tool (r = %.4g, the surface is %.0f tool discs) is large against its thin parts, tight "
+                  "bends or small features; a smaller tool, or planning the parts one at a time, covers more of it once",
+                  100 * res.eval.C, 100 * res.eval.U, 100 * res.eval.O, res.eval.max_count, r,
+                  surface.area() / (3.14159265358979323846 * r * r));
+    res.warning_flags |= plan_warning_low_coverage;
+    res.warnings.push_back(b);
   }
   res.skeleton = std::move(skeleton);
   res.mesh = std::move(mesh);

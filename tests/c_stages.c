@@ -501,7 +501,14 @@ static void test_plan(void) {
   free(w2);
   CHECK(r.mesh_source == 0); /* remeshed */
   CHECK(r.holes_filled == 0 && r.warning_flags == 0);
-  CHECK(pp.fill_holes_edges == 4 && pp.corner_scale_rel == 0.5);
+  CHECK(pp.fill_holes_edges == 4 && pp.corner_scale_rel == 0.5 && pp.warn_covered_once_below == 0.8);
+  /* the same plan held to covering everything once: warned, not refused */
+  pp.warn_covered_once_below = 1;
+  CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
+  CHECK(r.warning_flags == NUC_PLAN_WARNING_LOW_COVERAGE);
+  pp.warn_covered_once_below = 1.5;
+  CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  pp.warn_covered_once_below = 0.8;
   /* strategy aligned on a charted surface: a chart grid of quads (pentagons where the row
    * count changes), so 4 or 5 sub-facets a face; the turn penalty in the optimiser */
   pp.strategy = NUC_STRATEGY_ALIGNED;

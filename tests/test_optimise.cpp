@@ -618,6 +618,50 @@ TEST_CASE("plan_path: user meshes (closed, genus 1, holes)") {
   }
 }
 
+TEST_CASE("plan_path: a plan covering too little once is a warning") {
+  std::unique_ptr<MeshSurface> s;
+  REQUIRE(MeshSurface::create(nuctest::sphere(16, 10, 0.08), s).ok());
+  PlanParams pp;
+  pp.edge_length = 0.04;
+  pp.optimise = small_budget(2000);
+  pp.eval_samples = 5000;
+  pp.warn_covered_once_below = 0;
+  PlanResult plain;
+  REQUIRE(plan_path(*s, pp, plain).ok());
+  CHECK((plain.warning_flags & plan_warning_low_coverage) == 0);
+  // the same (deterministic) plan against thresholds just above and below its own figure
+  const double c = plain.eval.C;
+  REQUIRE(c > 0.01);
+  PlanResult above, below;
+  pp.warn_covered_once_below = c + 1e-9;
+  REQUIRE(plan_path(*s, pp, above).ok());
+  CHECK(above.eval.C == c);
+  CHECK((above.warning_flags & plan_warning_low_coverage) != 0);
+  REQUIRE(above.warnings.size() == 1);
+  char pct[32];
+  std::snprintf(pct, sizeof pct, "only %.1f %%", 100 * c);
+  CHECK(above.warnings[0].find(pct) != std::string::npos);
+  CHECK(above.warnings[0].find("tool discs") != std::string::npos);
+  pp.warn_covered_once_below = c - 1e-9;
+  REQUIRE(plan_path(*s, pp, below).ok());
+  CHECK(below.warning_flags == 0);
+  // a thin ring (tube radius 0.01) and a tool four times as wide: little is covered once
+  std::unique_ptr<MeshSurface> ring;
+  REQUIRE(MeshSurface::create(nuctest::torus(40, 8, 0.1, 0.01), ring).ok());
+  PlanParams big;
+  big.tool.radius = 0.04;
+  big.tool.depth = 0.02;
+  big.optimise = small_budget(2000);
+  big.eval_samples = 5000;
+  PlanResult b;
+  REQUIRE(plan_path(*ring, big, b).ok());
+  INFO("covered once " << b.eval.C);
+  CHECK(b.eval.C < 0.8);
+  CHECK((b.warning_flags & plan_warning_low_coverage) != 0);
+  pp.warn_covered_once_below = 1.5;
+  CHECK(plan_path(*s, pp, b).code == Code::invalid_argument);
+}
+
 TEST_CASE("plan_path: holes below the tool's size are closed; a mesh held finer than L is a warning") {
   // a gentle saddle 0.3 x 0.3 in 24 x 24 cells with 36 one-cell holes (perimeter 0.05) and
   // its rim a sawtooth (every rim vertex a sharp turn): left as they are, the holes and
@@ -645,6 +689,7 @@ TEST_CASE("plan_path: holes below the tool's size are closed; a mesh held finer 
   pp.eval_samples = 5000;
   PlanResult kept, closed;
   pp.fill_holes_rel = pp.fill_holes_edges = pp.corner_scale_rel = 0;
+  pp.warn_covered_once_below = 0;  // this test is about the other warning
   REQUIRE(plan_path(*s, pp, kept).ok());
   pp.fill_holes_rel = 2 * 3.14159265358979323846;
   pp.fill_holes_edges = 4;

@@ -1019,7 +1019,7 @@ if _has("nuc_plan"):
                     ("progress", _PROGRESS), ("progress_user", _vp), ("aligned_grid", _i32),
                     ("aligned_turn_penalty", _dbl), ("aligned_resample_every", ctypes.c_uint64),
                     ("grid_adaptive_rows", _i32), ("fill_holes_rel", _dbl), ("fill_holes_edges", _dbl),
-                    ("corner_scale_rel", _dbl)]
+                    ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1050,7 +1050,8 @@ if _has("nuc_plan"):
         resolution_finer, resolution_samples, resolution_rel_step, resolution_trial_fraction,
         aligned_grid, aligned_turn_penalty, aligned_resample_every, grid_adaptive_rows,
         fill_holes_rel, fill_holes_edges, corner_scale_rel (result["holes_filled"],
-        result["warning_flags"]: 1 = the mesh stayed far finer than L),
+        result["warning_flags"]: 1 = the mesh stayed far finer than L), warn_covered_once_below
+        (result["warning_flags"] 2 = less than that fraction covered exactly once, default 0.8),
         (strategy "aligned" on a charted surface walks a chart grid: result["mesh_source"] 2).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""
         if strategy not in _STRATEGIES:

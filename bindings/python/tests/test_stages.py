@@ -261,6 +261,10 @@ class PlanTests(unittest.TestCase):
         self.assertTrue(all(on_saddle(5, w) for w in as_list(p.waypoints)))
         again = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt)
         self.assertEqual(as_list(again.waypoints), as_list(p.waypoints))
+        self.assertEqual(r["warning_flags"] & 2, 0)
+        strict = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt, warn_covered_once_below=1.0)
+        self.assertEqual(strict.result["warning_flags"] & 2, 2)  # warned (nothing is covered once everywhere)
+        self.assertEqual(as_list(strict.waypoints), as_list(p.waypoints))  # the same plan
         stages = []
         with self.assertRaises(nuc.Cancelled):
             nuc.plan(s, edge_length=0.09, optimise=opt, progress=lambda st, f: stages.append(st) or st == "optimise")
