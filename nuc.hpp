@@ -54,6 +54,7 @@
 //   Coverage skeleton (paper Step 2, Eqs. 2-4, Theorems 1-2)
 //   Surfaces: the one interface every downstream stage sees
 //   Chart grids: quads in rows, for the turn-reducing skeleton
+//   Offset passes: a boustrophedon of geodesic parallels
 //   Analytic surfaces: saddles and the wok
 //   Mesh surfaces
 //   Built-in benchmark surfaces
@@ -822,6 +823,48 @@ struct ChartGrid {
 /// Errors: Code::invalid_argument (no chart, cell <= 0 or not finite, no cell inside),
 /// Code::budget_exceeded (more than 20 million cells).
 Status chart_grid(const Surface& surface, double cell, Mesh& out, ChartGrid* info = nullptr, bool adaptive_rows = true);
+
+// [SECTION] Offset passes: a boustrophedon of geodesic parallels
+/// Parameters of offset_passes() (lengths in mesh units).
+struct OffsetPassParams {
+  /// Distance on the surface between neighbouring passes (about 2 r: the discs then just meet).
+  double spacing = 0.04;
+  /// The passes are the curves at signed distance (m + phase) spacing from the centre line,
+  /// m integer: 0 puts one on the centre line, 0.5 two beside it.
+  double phase = 0.5;
+  /// No pass farther from the centre line than the farthest border point less this
+  /// fraction of `spacing` (the outermost pass keeps its disc mostly on the surface).
+  double end_margin = 0.25;
+  /// Waypoints along a pass, about this far apart (0 = spacing / 4).
+  double waypoint_spacing = 0;
+  /// Nodes per chart direction of the distance lattice (odd, >= 17) and the reach of its
+  /// neighbour stencil (2: the 16 neighbours up to a knight's move).
+  int lattice = 301;
+  int stencil = 2;
+};
+
+/// What offset_passes() made besides the path.
+struct OffsetPassInfo {
+  Index passes = 0;           ///< passes (curve pieces) in the path
+  bool rows_along_u = true;   ///< the centre line is a u line (v = mid-box), else a v line
+  double max_distance = 0;    ///< largest distance of a border point from the centre line
+};
+
+/// A boustrophedon of geodesic parallels on a charted surface whose chart is a full (u, v)
+/// box (has_chart(), chart_contains() everywhere in chart_bounds()): the passes are level
+/// curves of the distance on the surface to the chart's centre line, at `spacing` from
+/// each other, walked alternately forwards and backwards, one Path segment, waypoints on
+/// the surface (with its normals). The centre line runs along the direction of larger arc
+/// length (as chart_grid()'s rows). Why: parallels of a line are equally spaced on the
+/// surface, so neighbouring passes neither leave gaps nor overlap where the surface
+/// stretches (a chart row spacing does: on the steep saddle the width across the rows is
+/// 0.57 m in the middle and 0.34 m at the ends); where the width runs out, a pass ends on
+/// the border instead of squeezing. Distances: Dijkstra on the lattice of surface points
+/// with the chord lengths to the stencil's neighbours as edge lengths (slightly longer
+/// than geodesics: a few per mille on the benchmark saddles).
+/// Errors: Code::invalid_argument (no chart or a trimmed one, parameters out of range),
+/// Code::internal (no pass fits: spacing too large for the surface).
+Status offset_passes(const Surface& surface, const OffsetPassParams& params, Path& out, OffsetPassInfo* info = nullptr);
 
 // [SECTION] Analytic surfaces: saddles and the wok
 /// A height field z = f(x, y) over a chart domain centred at the origin: the square
@@ -1983,6 +2026,10 @@ enum class MeshSource : int {
   remesh = 0,      ///< remesh() (of a MeshSurface's mesh, or of a fine tessellation)
   tessellate = 1,  ///< Surface::tessellate(L) as it is (analytic surfaces)
   chart_grid = 2,  ///< chart_grid(L): quads in rows (charted surfaces; see PlanParams::aligned_grid)
+  /// No mesh walked: the skeleton is offset_passes() at spacing L / 2 (passes half a cell
+  /// apart, as on the chart grid; see PlanParams::aligned_offset_spacings); the mesh kept
+  /// for pictures is chart_grid(L).
+  offset_passes = 3,
 };
 const char* mesh_source_name(MeshSource s) noexcept;
 
@@ -1993,6 +2040,7 @@ struct ResolutionTrial {
   Index faces = 0;          ///< of the mesh at L
   double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
   double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
+  double offset_phase = 0;        ///< MeshSource::offset_passes: OffsetPassParams::phase
 };
 
 struct PlanParams {
@@ -2002,9 +2050,10 @@ struct PlanParams {
   ResolutionParams resolution;
   /// The skeleton's strategy. `paper` (the default) gives the lowest Cost after optimisation
   /// on every benchmark surface (bench/table2). `aligned` on a charted surface walks a chart
-  /// grid (see aligned_grid) and turns far less: T 0.56 / 0.85 / 0.46x of `paper` on the
-  /// flat / middle / steep saddle at Cost 0.8 / 1.7 / 1.3x (N = 10k). On a mesh surface
-  /// (no chart) its runs along a fixed direction turn more than `paper`.
+  /// grid (see aligned_grid) or offset passes (aligned_offset_spacings) and turns far less:
+  /// T 0.52 / 0.79 / 0.46x of `paper` on the flat / middle / steep saddle at Cost 0.43 /
+  /// 1.26 / 1.32x (N = 10k). On a mesh surface (no chart) its runs along a fixed direction
+  /// turn more than `paper`.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
   /// Strategy `aligned`: the mesh is chart_grid() at L (MeshSource::chart_grid, whatever
@@ -2025,6 +2074,14 @@ struct PlanParams {
   /// steep saddle the width across the rows is 0.57 m in the middle and 0.34 m at the ends).
   bool grid_adaptive_rows = true;
   size_t aligned_resample_every = 2000;
+  /// Strategy `aligned` on a surface with its own chart over a full (u, v) box (the
+  /// saddles): the search's step 2 also tries offset_passes() boustrophedons (geodesic
+  /// parallels of the chart's centre line, which stay 2 r apart where the chart's rows
+  /// fan out) at these spacings times 2 r, each at phase 0 and 0.5, with the same short
+  /// optimisation as the grid's candidates; the lowest Cost wins. On the flat / middle
+  /// saddle they win (N = 10k: Cost 0.009 / 0.017 at T 33 / 56, against the grid's 0.015 /
+  /// 0.024 at T 36 / 61); on the steep one the grid does. Empty: the grid only.
+  std::vector<double> aligned_offset_spacings{1.0, 1.03};
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -7141,6 +7198,141 @@ Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info, boo
   return Status::Ok();
 }
 
+Status offset_passes(const Surface& s, const OffsetPassParams& prm, Path& out, OffsetPassInfo* info) {
+  out.clear();
+  if (info) *info = OffsetPassInfo();
+  if (!s.has_chart()) return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' has no (u, v) chart");
+  if (!(prm.spacing > 0) || !std::isfinite(prm.spacing))
+    return error(Code::invalid_argument, "offset_passes: spacing must be a finite number > 0");
+  if (!(prm.phase >= 0 && prm.phase < 1)) return error(Code::invalid_argument, "offset_passes: phase must lie in [0, 1)");
+  if (!(prm.end_margin >= 0) || !std::isfinite(prm.end_margin))
+    return error(Code::invalid_argument, "offset_passes: end_margin must be >= 0 and finite");
+  if (!(prm.waypoint_spacing >= 0) || !std::isfinite(prm.waypoint_spacing))
+    return error(Code::invalid_argument, "offset_passes: waypoint_spacing must be >= 0 and finite");
+  if (prm.lattice < 17 || prm.lattice > 4001 || prm.lattice % 2 == 0)
+    return error(Code::invalid_argument, "offset_passes: lattice must be odd and in [17, 4001]");
+  if (prm.stencil < 1 || prm.stencil > 8) return error(Code::invalid_argument, "offset_passes: stencil must lie in [1, 8]");
+  const Eigen::AlignedBox2d box = s.chart_bounds();
+  if (box.isEmpty() || !(box.sizes().minCoeff() > 0))
+    return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' has an empty chart box");
+  const int G = prm.lattice;
+  const Vec2 lo = box.min(), hi = box.max();
+  // lattice points S(u, v) and the arc lengths along u and v (summed chords)
+  std::vector<Vec3> Puv(size_t(G) * size_t(G));
+  double len_u = 0, len_v = 0;
+  for (int j = 0; j < G; ++j)
+    for (int i = 0; i < G; ++i) {
+      const Vec2 uv(lo.x() + (hi.x() - lo.x()) * i / (G - 1), lo.y() + (hi.y() - lo.y()) * j / (G - 1));
+      if (!s.chart_contains(uv))
+        return error(Code::invalid_argument, "offset_passes: the chart of surface '" + s.name() +
+                                                 "' is trimmed (only full (u, v) boxes are supported)");
+      Puv[size_t(j) * G + i] = s.eval(uv).position;
+      if (!Puv[size_t(j) * G + i].allFinite())
+        return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' evaluates to a non-finite point");
+      if (i > 0) len_u += (Puv[size_t(j) * G + i] - Puv[size_t(j) * G + i - 1]).norm();
+      if (j > 0) len_v += (Puv[size_t(j) * G + i] - Puv[size_t(j - 1) * G + i]).norm();
+    }
+  // lattice (i along the centre line, j across it); ties go to u (as chart_grid())
+  const bool along_u = len_u >= len_v * (1 - 1e-9);
+  auto node = [&](int i, int j) { return along_u ? size_t(j) * G + i : size_t(i) * G + j; };
+  auto uv_at = [&](double i, double j) {
+    const double a = i / (G - 1), b = j / (G - 1);
+    return along_u ? Vec2(lo.x() + (hi.x() - lo.x()) * a, lo.y() + (hi.y() - lo.y()) * b)
+                   : Vec2(lo.x() + (hi.x() - lo.x()) * b, lo.y() + (hi.y() - lo.y()) * a);
+  };
+  // D[j * G + i]: distance to the centre line j = jc, negative below it (Dijkstra)
+  std::vector<std::array<int, 2>> steps;
+  for (int a = -prm.stencil; a <= prm.stencil; ++a)
+    for (int b = -prm.stencil; b <= prm.stencil; ++b) {
+      int x = std::abs(a), y = std::abs(b);
+      while (y) { const int t = x % y; x = y; y = t; }  // gcd: primitive steps only
+      if ((a || b) && x == 1) steps.push_back({a, b});
+    }
+  const int jc = (G - 1) / 2;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> D(size_t(G) * G, inf);
+  using Entry = std::pair<double, int>;
+  std::vector<Entry> heap;
+  auto cmp = [](const Entry& x, const Entry& y) { return x.first > y.first || (x.first == y.first && x.second > y.second); };
+  for (int i = 0; i < G; ++i) { D[size_t(jc) * G + i] = 0; heap.push_back({0.0, jc * G + i}); }
+  std::make_heap(heap.begin(), heap.end(), cmp);
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), cmp);
+    const Entry e = heap.back();
+    heap.pop_back();
+    if (e.first > D[size_t(e.second)]) continue;
+    const int i = e.second % G, j = e.second / G;
+    for (const auto& st : steps) {
+      const int a = i + st[0], b = j + st[1];
+      if (a < 0 || b < 0 || a >= G || b >= G) continue;
+      const double nd = e.first + (Puv[node(a, b)] - Puv[node(i, j)]).norm();
+      if (nd < D[size_t(b) * G + a]) {
+        D[size_t(b) * G + a] = nd;
+        heap.push_back({nd, b * G + a});
+        std::push_heap(heap.begin(), heap.end(), cmp);
+      }
+    }
+  }
+  auto Dat = [&](int i, int j) { return j < jc ? -D[size_t(j) * G + i] : D[size_t(j) * G + i]; };
+  double dmin = inf, dmax = -inf;
+  for (int i = 0; i < G; ++i) dmin = std::min(dmin, Dat(i, 0)), dmax = std::max(dmax, Dat(i, G - 1));
+  if (info) info->max_distance = std::max(dmax, -dmin), info->rows_along_u = along_u;
+  // levels, bottom to top
+  const double sp = prm.spacing, margin = prm.end_margin * sp;
+  std::vector<double> levels;
+  for (double m = std::ceil((dmin + margin) / sp - prm.phase); (m + prm.phase) * sp <= dmax - margin; m += 1)
+    levels.push_back((m + prm.phase) * sp);
+  // pieces of each level curve: per lattice column the crossing in j; where the level
+  // leaves through the border row (top for positive levels, bottom for negative ones) the
+  // piece ends on that row
+  std::vector<std::vector<Vec2>> passes;
+  auto cross = [](double a, double b, double d) { return b != a ? std::min(1.0, std::max(0.0, (d - a) / (b - a))) : 0.0; };
+  for (double d : levels) {
+    const int er = d > 0 ? G - 1 : 0;
+    std::vector<Vec2> cur;
+    auto present = [&](int i) { return Dat(i, 0) <= d && d <= Dat(i, G - 1); };
+    for (int i = 0; i < G; ++i) {
+      if (present(i)) {
+        if (cur.empty() && i > 0) cur.push_back(uv_at(i - 1 + cross(Dat(i - 1, er), Dat(i, er), d), er));
+        int j = 1;
+        while (j < G - 1 && Dat(i, j) < d) ++j;
+        cur.push_back(uv_at(i, j - 1 + cross(Dat(i, j - 1), Dat(i, j), d)));
+      } else if (!cur.empty()) {
+        cur.push_back(uv_at(i - 1 + cross(Dat(i - 1, er), Dat(i, er), d), er));
+        if (cur.size() >= 2) passes.push_back(cur);
+        cur.clear();
+      }
+    }
+    if (cur.size() >= 2) passes.push_back(cur);
+  }
+  if (passes.empty())
+    return error(Code::internal, "offset_passes: no pass fits on surface '" + s.name() + "' at spacing " + std::to_string(sp));
+  // the boustrophedon, waypoints about waypoint_spacing apart along each pass
+  const double ws = prm.waypoint_spacing > 0 ? prm.waypoint_spacing : sp / 4;
+  auto emit = [&](const SurfacePoint& p) {
+    Waypoint w;
+    w.position = p.position;
+    w.normal = p.normal;
+    out.waypoints.push_back(w);
+  };
+  for (size_t k = 0; k < passes.size(); ++k) {
+    std::vector<Vec2>& pl = passes[k];
+    if (k % 2) std::reverse(pl.begin(), pl.end());
+    SurfacePoint prev = s.eval(pl[0]);
+    emit(prev);
+    double acc = 0;
+    for (size_t q = 1; q < pl.size(); ++q) {
+      const SurfacePoint p = s.eval(pl[q]);
+      acc += (p.position - prev.position).norm();
+      prev = p;
+      if (acc >= ws || q + 1 == pl.size()) { emit(p); acc = 0; }
+    }
+  }
+  out.end_segment();
+  if (info) info->passes = Index(passes.size());
+  return Status::Ok();
+}
+
 namespace detail {
 
 // Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre polynomial).
@@ -12150,6 +12342,7 @@ const char* mesh_source_name(MeshSource s) noexcept {
     case MeshSource::remesh: return "remesh";
     case MeshSource::tessellate: return "tessellate";
     case MeshSource::chart_grid: return "chart-grid";
+    case MeshSource::offset_passes: return "offset-passes";
   }
   return "unknown";
 }
@@ -12189,6 +12382,13 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
   if (!(prm.aligned_turn_penalty >= 0) || !std::isfinite(prm.aligned_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
+  if (prm.source == MeshSource::offset_passes)
+    return error(Code::invalid_argument,
+                 "plan: source offset-passes is not a mesh to ask for: strategy aligned's search tries it "
+                 "(aligned_offset_spacings)");
+  for (double sp : prm.aligned_offset_spacings)
+    if (!(sp > 0) || !std::isfinite(sp))
+      return error(Code::invalid_argument, "plan: aligned_offset_spacings must be finite and > 0 (got " + std::to_string(sp) + ")");
   if (!(prm.corner_scale_rel >= 0) || !std::isfinite(prm.corner_scale_rel))
     return error(Code::invalid_argument, "plan: corner_scale_rel must be >= 0 and finite");
   if (!(prm.fill_holes_rel >= 0) || !std::isfinite(prm.fill_holes_rel) || !(prm.fill_holes_edges >= 0) ||
@@ -12243,7 +12443,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
-    if (src == MeshSource::chart_grid) {
+    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
                  : error(Code::invalid_argument, "plan: surface '" + surface.name() +
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
@@ -12277,12 +12477,24 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.skeleton += detail::seconds_since(t);
     return st;
   };
+  // strategy aligned's offset passes (in the surface's own chart only: the waypoints must
+  // lie on the surface itself)
+  const bool try_offsets = use_grid && chart == &surface && !prm.aligned_offset_spacings.empty();
+  auto make_offsets = [&](double L, double phase, Path& p) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    OffsetPassParams opp;
+    opp.spacing = L / 2;
+    opp.phase = phase;
+    Status st = offset_passes(surface, opp, p);
+    res.timings.skeleton += detail::seconds_since(t);
+    return st;
+  };
   OptimiseParams op = prm.optimise;
   op.seed = res.optimise_seed;
   // the optimiser's parameters for a mesh of source `src` (the aligned grid route pays for turns)
   auto optimise_params_for = [&](MeshSource src) {
     OptimiseParams o = op;
-    if (use_grid && src == MeshSource::chart_grid) {
+    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes)) {
       o.turn_penalty = prm.aligned_turn_penalty;
       o.resample_every = prm.aligned_resample_every;
     }
@@ -12290,6 +12502,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   };
 
   double L = prm.edge_length;
+  double phase = 0;  // of MeshSource::offset_passes
   Mesh mesh;
   Path skeleton, start;  // start: where the final optimisation begins
   size_t used_iterations = 0;
@@ -12364,6 +12577,22 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         rel *= rp.rel_step;
       }
     }
+    if (try_offsets) {
+      // offset-pass candidates (a chart the offsets cannot use, e.g. a trimmed one: none)
+      for (double rel : prm.aligned_offset_spacings)
+        for (double ph : {0.0, 0.5}) {
+          ResolutionTrial t;
+          t.source = MeshSource::offset_passes;
+          t.edge_length = 4 * rel * r;
+          t.offset_phase = ph;
+          Path p;
+          if (!make_offsets(t.edge_length, ph, p)) continue;
+          EvalResult e;
+          if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+          t.U = e.U; t.O = e.O; t.cost = e.cost;
+          cands.push_back(t);
+        }
+    }
     // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
     const bool auto_budget = prm.optimise.iterations == 0;
     const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
@@ -12374,10 +12603,14 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       for (size_t c = 0; c < cands.size(); ++c) {
         if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
         ResolutionTrial& t = cands[c];
-        Mesh m;
-        if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
         Path p, o;
-        if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+        if (t.source == MeshSource::offset_passes) {
+          if (Status st = make_offsets(t.edge_length, t.offset_phase, p); !st) return st;
+        } else {
+          Mesh m;
+          if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
+          if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+        }
         OptimiseParams top = optimise_params_for(t.source);
         top.iterations = auto_budget ? 0 : trial_budget;
         top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
@@ -12397,6 +12630,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     }
     L = cands[best].edge_length;
     source = cands[best].source;
+    phase = cands[best].offset_phase;
     for (const ResolutionTrial& t : cands) trials.push_back(t);
     res.resolution = trials;
     // the search's own remeshing, skeletons and short optimisations count as "resolution"
@@ -12431,7 +12665,13 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.subdivide = detail::seconds_since(t);
   }
   if (!report("skeleton", 0)) return cancelled("skeleton");
-  if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) return st;
+  if (source == MeshSource::offset_passes) {
+    if (Status st = make_offsets(L, phase, skeleton); !st) return st;
+    res.skeleton_info = SkeletonInfo();
+    res.skeleton_info.components = 1;
+  } else if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) {
+    return st;
+  }
   // optimisation (continuing from the winning trial, if any, with the rest of the budget)
   {
     OptimiseParams fop = optimise_params_for(source);

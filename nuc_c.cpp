@@ -1182,6 +1182,7 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->fill_holes_edges = d.fill_holes_edges;
   p->corner_scale_rel = d.corner_scale_rel;
   p->warn_covered_once_below = d.warn_covered_once_below;
+  p->aligned_offset_passes = d.aligned_offset_spacings.empty() ? 0 : 1;
 }
 
 
@@ -1226,6 +1227,7 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.fill_holes_edges = p.fill_holes_edges;
     pp.corner_scale_rel = p.corner_scale_rel;
     pp.warn_covered_once_below = p.warn_covered_once_below;
+    if (!p.aligned_offset_passes) pp.aligned_offset_spacings.clear();
     if (p.optimise) {
       nuc_optimise_params op;
       if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))

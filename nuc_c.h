@@ -526,6 +526,10 @@ typedef struct nuc_plan_params {
   double fill_holes_rel, fill_holes_edges, corner_scale_rel;
   /* NUC_PLAN_WARNING_LOW_COVERAGE below this covered-once fraction (0.8; 0 = never) */
   double warn_covered_once_below;
+  /* strategy aligned, automatic L, a surface whose chart is a full box (the saddles): the
+   * search also tries passes at equal distance on the surface from the chart's centre
+   * line (mesh_source 3), 1; 0 = the chart grid only */
+  int32_t aligned_offset_passes;
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -540,7 +544,7 @@ typedef struct nuc_plan_result {
   double optimise_cost_before, optimise_cost_after;
   double time_resolution, time_remesh, time_subdivide, time_skeleton, time_optimise, time_evaluate, time_total; /* s */
   uint64_t optimise_seed, eval_seed;
-  int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid */
+  int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid, 3 offset passes (no mesh walked; the mesh is a chart grid) */
   int32_t holes_filled; /* holes of the mesh closed before remeshing */
   uint32_t warning_flags; /* NUC_PLAN_WARNING_* bits: made, but held back by the input */
 } nuc_plan_result;

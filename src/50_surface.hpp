@@ -65,6 +65,48 @@ struct ChartGrid {
 /// Code::budget_exceeded (more than 20 million cells).
 Status chart_grid(const Surface& surface, double cell, Mesh& out, ChartGrid* info = nullptr, bool adaptive_rows = true);
 
+// [SECTION] Offset passes: a boustrophedon of geodesic parallels
+/// Parameters of offset_passes() (lengths in mesh units).
+struct OffsetPassParams {
+  /// Distance on the surface between neighbouring passes (about 2 r: the discs then just meet).
+  double spacing = 0.04;
+  /// The passes are the curves at signed distance (m + phase) spacing from the centre line,
+  /// m integer: 0 puts one on the centre line, 0.5 two beside it.
+  double phase = 0.5;
+  /// No pass farther from the centre line than the farthest border point less this
+  /// fraction of `spacing` (the outermost pass keeps its disc mostly on the surface).
+  double end_margin = 0.25;
+  /// Waypoints along a pass, about this far apart (0 = spacing / 4).
+  double waypoint_spacing = 0;
+  /// Nodes per chart direction of the distance lattice (odd, >= 17) and the reach of its
+  /// neighbour stencil (2: the 16 neighbours up to a knight's move).
+  int lattice = 301;
+  int stencil = 2;
+};
+
+/// What offset_passes() made besides the path.
+struct OffsetPassInfo {
+  Index passes = 0;           ///< passes (curve pieces) in the path
+  bool rows_along_u = true;   ///< the centre line is a u line (v = mid-box), else a v line
+  double max_distance = 0;    ///< largest distance of a border point from the centre line
+};
+
+/// A boustrophedon of geodesic parallels on a charted surface whose chart is a full (u, v)
+/// box (has_chart(), chart_contains() everywhere in chart_bounds()): the passes are level
+/// curves of the distance on the surface to the chart's centre line, at `spacing` from
+/// each other, walked alternately forwards and backwards, one Path segment, waypoints on
+/// the surface (with its normals). The centre line runs along the direction of larger arc
+/// length (as chart_grid()'s rows). Why: parallels of a line are equally spaced on the
+/// surface, so neighbouring passes neither leave gaps nor overlap where the surface
+/// stretches (a chart row spacing does: on the steep saddle the width across the rows is
+/// 0.57 m in the middle and 0.34 m at the ends); where the width runs out, a pass ends on
+/// the border instead of squeezing. Distances: Dijkstra on the lattice of surface points
+/// with the chord lengths to the stencil's neighbours as edge lengths (slightly longer
+/// than geodesics: a few per mille on the benchmark saddles).
+/// Errors: Code::invalid_argument (no chart or a trimmed one, parameters out of range),
+/// Code::internal (no pass fits: spacing too large for the surface).
+Status offset_passes(const Surface& surface, const OffsetPassParams& params, Path& out, OffsetPassInfo* info = nullptr);
+
 // [SECTION] Analytic surfaces: saddles and the wok
 /// A height field z = f(x, y) over a chart domain centred at the origin: the square
 /// [-a, a]^2 or the disc x^2 + y^2 <= a^2. The chart is (u, v) = (x, y); the normal is
@@ -435,6 +477,141 @@ Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info, boo
     g.row_direction.push_back(d.norm() > 0 ? Vec3(d.normalized()) : Vec3(Vec3::UnitX()));
   }
   if (info) *info = std::move(g);
+  return Status::Ok();
+}
+
+Status offset_passes(const Surface& s, const OffsetPassParams& prm, Path& out, OffsetPassInfo* info) {
+  out.clear();
+  if (info) *info = OffsetPassInfo();
+  if (!s.has_chart()) return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' has no (u, v) chart");
+  if (!(prm.spacing > 0) || !std::isfinite(prm.spacing))
+    return error(Code::invalid_argument, "offset_passes: spacing must be a finite number > 0");
+  if (!(prm.phase >= 0 && prm.phase < 1)) return error(Code::invalid_argument, "offset_passes: phase must lie in [0, 1)");
+  if (!(prm.end_margin >= 0) || !std::isfinite(prm.end_margin))
+    return error(Code::invalid_argument, "offset_passes: end_margin must be >= 0 and finite");
+  if (!(prm.waypoint_spacing >= 0) || !std::isfinite(prm.waypoint_spacing))
+    return error(Code::invalid_argument, "offset_passes: waypoint_spacing must be >= 0 and finite");
+  if (prm.lattice < 17 || prm.lattice > 4001 || prm.lattice % 2 == 0)
+    return error(Code::invalid_argument, "offset_passes: lattice must be odd and in [17, 4001]");
+  if (prm.stencil < 1 || prm.stencil > 8) return error(Code::invalid_argument, "offset_passes: stencil must lie in [1, 8]");
+  const Eigen::AlignedBox2d box = s.chart_bounds();
+  if (box.isEmpty() || !(box.sizes().minCoeff() > 0))
+    return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' has an empty chart box");
+  const int G = prm.lattice;
+  const Vec2 lo = box.min(), hi = box.max();
+  // lattice points S(u, v) and the arc lengths along u and v (summed chords)
+  std::vector<Vec3> Puv(size_t(G) * size_t(G));
+  double len_u = 0, len_v = 0;
+  for (int j = 0; j < G; ++j)
+    for (int i = 0; i < G; ++i) {
+      const Vec2 uv(lo.x() + (hi.x() - lo.x()) * i / (G - 1), lo.y() + (hi.y() - lo.y()) * j / (G - 1));
+      if (!s.chart_contains(uv))
+        return error(Code::invalid_argument, "offset_passes: the chart of surface '" + s.name() +
+                                                 "' is trimmed (only full (u, v) boxes are supported)");
+      Puv[size_t(j) * G + i] = s.eval(uv).position;
+      if (!Puv[size_t(j) * G + i].allFinite())
+        return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' evaluates to a non-finite point");
+      if (i > 0) len_u += (Puv[size_t(j) * G + i] - Puv[size_t(j) * G + i - 1]).norm();
+      if (j > 0) len_v += (Puv[size_t(j) * G + i] - Puv[size_t(j - 1) * G + i]).norm();
+    }
+  // lattice (i along the centre line, j across it); ties go to u (as chart_grid())
+  const bool along_u = len_u >= len_v * (1 - 1e-9);
+  auto node = [&](int i, int j) { return along_u ? size_t(j) * G + i : size_t(i) * G + j; };
+  auto uv_at = [&](double i, double j) {
+    const double a = i / (G - 1), b = j / (G - 1);
+    return along_u ? Vec2(lo.x() + (hi.x() - lo.x()) * a, lo.y() + (hi.y() - lo.y()) * b)
+                   : Vec2(lo.x() + (hi.x() - lo.x()) * b, lo.y() + (hi.y() - lo.y()) * a);
+  };
+  // D[j * G + i]: distance to the centre line j = jc, negative below it (Dijkstra)
+  std::vector<std::array<int, 2>> steps;
+  for (int a = -prm.stencil; a <= prm.stencil; ++a)
+    for (int b = -prm.stencil; b <= prm.stencil; ++b) {
+      int x = std::abs(a), y = std::abs(b);
+      while (y) { const int t = x % y; x = y; y = t; }  // gcd: primitive steps only
+      if ((a || b) && x == 1) steps.push_back({a, b});
+    }
+  const int jc = (G - 1) / 2;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> D(size_t(G) * G, inf);
+  using Entry = std::pair<double, int>;
+  std::vector<Entry> heap;
+  auto cmp = [](const Entry& x, const Entry& y) { return x.first > y.first || (x.first == y.first && x.second > y.second); };
+  for (int i = 0; i < G; ++i) { D[size_t(jc) * G + i] = 0; heap.push_back({0.0, jc * G + i}); }
+  std::make_heap(heap.begin(), heap.end(), cmp);
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), cmp);
+    const Entry e = heap.back();
+    heap.pop_back();
+    if (e.first > D[size_t(e.second)]) continue;
+    const int i = e.second % G, j = e.second / G;
+    for (const auto& st : steps) {
+      const int a = i + st[0], b = j + st[1];
+      if (a < 0 || b < 0 || a >= G || b >= G) continue;
+      const double nd = e.first + (Puv[node(a, b)] - Puv[node(i, j)]).norm();
+      if (nd < D[size_t(b) * G + a]) {
+        D[size_t(b) * G + a] = nd;
+        heap.push_back({nd, b * G + a});
+        std::push_heap(heap.begin(), heap.end(), cmp);
+      }
+    }
+  }
+  auto Dat = [&](int i, int j) { return j < jc ? -D[size_t(j) * G + i] : D[size_t(j) * G + i]; };
+  double dmin = inf, dmax = -inf;
+  for (int i = 0; i < G; ++i) dmin = std::min(dmin, Dat(i, 0)), dmax = std::max(dmax, Dat(i, G - 1));
+  if (info) info->max_distance = std::max(dmax, -dmin), info->rows_along_u = along_u;
+  // levels, bottom to top
+  const double sp = prm.spacing, margin = prm.end_margin * sp;
+  std::vector<double> levels;
+  for (double m = std::ceil((dmin + margin) / sp - prm.phase); (m + prm.phase) * sp <= dmax - margin; m += 1)
+    levels.push_back((m + prm.phase) * sp);
+  // pieces of each level curve: per lattice column the crossing in j; where the level
+  // leaves through the border row (top for positive levels, bottom for negative ones) the
+  // piece ends on that row
+  std::vector<std::vector<Vec2>> passes;
+  auto cross = [](double a, double b, double d) { return b != a ? std::min(1.0, std::max(0.0, (d - a) / (b - a))) : 0.0; };
+  for (double d : levels) {
+    const int er = d > 0 ? G - 1 : 0;
+    std::vector<Vec2> cur;
+    auto present = [&](int i) { return Dat(i, 0) <= d && d <= Dat(i, G - 1); };
+    for (int i = 0; i < G; ++i) {
+      if (present(i)) {
+        if (cur.empty() && i > 0) cur.push_back(uv_at(i - 1 + cross(Dat(i - 1, er), Dat(i, er), d), er));
+        int j = 1;
+        while (j < G - 1 && Dat(i, j) < d) ++j;
+        cur.push_back(uv_at(i, j - 1 + cross(Dat(i, j - 1), Dat(i, j), d)));
+      } else if (!cur.empty()) {
+        cur.push_back(uv_at(i - 1 + cross(Dat(i - 1, er), Dat(i, er), d), er));
+        if (cur.size() >= 2) passes.push_back(cur);
+        cur.clear();
+      }
+    }
+    if (cur.size() >= 2) passes.push_back(cur);
+  }
+  if (passes.empty())
+    return error(Code::internal, "offset_passes: no pass fits on surface '" + s.name() + "' at spacing " + std::to_string(sp));
+  // the boustrophedon, waypoints about waypoint_spacing apart along each pass
+  const double ws = prm.waypoint_spacing > 0 ? prm.waypoint_spacing : sp / 4;
+  auto emit = [&](const SurfacePoint& p) {
+    Waypoint w;
+    w.position = p.position;
+    w.normal = p.normal;
+    out.waypoints.push_back(w);
+  };
+  for (size_t k = 0; k < passes.size(); ++k) {
+    std::vector<Vec2>& pl = passes[k];
+    if (k % 2) std::reverse(pl.begin(), pl.end());
+    SurfacePoint prev = s.eval(pl[0]);
+    emit(prev);
+    double acc = 0;
+    for (size_t q = 1; q < pl.size(); ++q) {
+      const SurfacePoint p = s.eval(pl[q]);
+      acc += (p.position - prev.position).norm();
+      prev = p;
+      if (acc >= ws || q + 1 == pl.size()) { emit(p); acc = 0; }
+    }
+  }
+  out.end_segment();
+  if (info) info->passes = Index(passes.size());
   return Status::Ok();
 }
 

@@ -402,6 +402,10 @@ enum class MeshSource : int {
   remesh = 0,      ///< remesh() (of a MeshSurface's mesh, or of a fine tessellation)
   tessellate = 1,  ///< Surface::tessellate(L) as it is (analytic surfaces)
   chart_grid = 2,  ///< chart_grid(L): quads in rows (charted surfaces; see PlanParams::aligned_grid)
+  /// No mesh walked: the skeleton is offset_passes() at spacing L / 2 (passes half a cell
+  /// apart, as on the chart grid; see PlanParams::aligned_offset_spacings); the mesh kept
+  /// for pictures is chart_grid(L).
+  offset_passes = 3,
 };
 const char* mesh_source_name(MeshSource s) noexcept;
 
@@ -412,6 +416,7 @@ struct ResolutionTrial {
   Index faces = 0;          ///< of the mesh at L
   double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
   double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
+  double offset_phase = 0;        ///< MeshSource::offset_passes: OffsetPassParams::phase
 };
 
 struct PlanParams {
@@ -421,9 +426,10 @@ struct PlanParams {
   ResolutionParams resolution;
   /// The skeleton's strategy. `paper` (the default) gives the lowest Cost after optimisation
   /// on every benchmark surface (bench/table2). `aligned` on a charted surface walks a chart
-  /// grid (see aligned_grid) and turns far less: T 0.56 / 0.85 / 0.46x of `paper` on the
-  /// flat / middle / steep saddle at Cost 0.8 / 1.7 / 1.3x (N = 10k). On a mesh surface
-  /// (no chart) its runs along a fixed direction turn more than `paper`.
+  /// grid (see aligned_grid) or offset passes (aligned_offset_spacings) and turns far less:
+  /// T 0.52 / 0.79 / 0.46x of `paper` on the flat / middle / steep saddle at Cost 0.43 /
+  /// 1.26 / 1.32x (N = 10k). On a mesh surface (no chart) its runs along a fixed direction
+  /// turn more than `paper`.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
   /// Strategy `aligned`: the mesh is chart_grid() at L (MeshSource::chart_grid, whatever
@@ -444,6 +450,14 @@ struct PlanParams {
   /// steep saddle the width across the rows is 0.57 m in the middle and 0.34 m at the ends).
   bool grid_adaptive_rows = true;
   size_t aligned_resample_every = 2000;
+  /// Strategy `aligned` on a surface with its own chart over a full (u, v) box (the
+  /// saddles): the search's step 2 also tries offset_passes() boustrophedons (geodesic
+  /// parallels of the chart's centre line, which stay 2 r apart where the chart's rows
+  /// fan out) at these spacings times 2 r, each at phase 0 and 0.5, with the same short
+  /// optimisation as the grid's candidates; the lowest Cost wins. On the flat / middle
+  /// saddle they win (N = 10k: Cost 0.009 / 0.017 at T 33 / 56, against the grid's 0.015 /
+  /// 0.024 at T 36 / 61); on the steep one the grid does. Empty: the grid only.
+  std::vector<double> aligned_offset_spacings{1.0, 1.03};
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -1461,6 +1475,7 @@ const char* mesh_source_name(MeshSource s) noexcept {
     case MeshSource::remesh: return "remesh";
     case MeshSource::tessellate: return "tessellate";
     case MeshSource::chart_grid: return "chart-grid";
+    case MeshSource::offset_passes: return "offset-passes";
   }
   return "unknown";
 }
@@ -1500,6 +1515,13 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
   if (!(prm.aligned_turn_penalty >= 0) || !std::isfinite(prm.aligned_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
+  if (prm.source == MeshSource::offset_passes)
+    return error(Code::invalid_argument,
+                 "plan: source offset-passes is not a mesh to ask for: strategy aligned's search tries it "
+                 "(aligned_offset_spacings)");
+  for (double sp : prm.aligned_offset_spacings)
+    if (!(sp > 0) || !std::isfinite(sp))
+      return error(Code::invalid_argument, "plan: aligned_offset_spacings must be finite and > 0 (got " + std::to_string(sp) + ")");
   if (!(prm.corner_scale_rel >= 0) || !std::isfinite(prm.corner_scale_rel))
     return error(Code::invalid_argument, "plan: corner_scale_rel must be >= 0 and finite");
   if (!(prm.fill_holes_rel >= 0) || !std::isfinite(prm.fill_holes_rel) || !(prm.fill_holes_edges >= 0) ||
@@ -1554,7 +1576,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
-    if (src == MeshSource::chart_grid) {
+    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
                  : error(Code::invalid_argument, "plan: surface '" + surface.name() +
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
@@ -1588,12 +1610,24 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.skeleton += detail::seconds_since(t);
     return st;
   };
+  // strategy aligned's offset passes (in the surface's own chart only: the waypoints must
+  // lie on the surface itself)
+  const bool try_offsets = use_grid && chart == &surface && !prm.aligned_offset_spacings.empty();
+  auto make_offsets = [&](double L, double phase, Path& p) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    OffsetPassParams opp;
+    opp.spacing = L / 2;
+    opp.phase = phase;
+    Status st = offset_passes(surface, opp, p);
+    res.timings.skeleton += detail::seconds_since(t);
+    return st;
+  };
   OptimiseParams op = prm.optimise;
   op.seed = res.optimise_seed;
   // the optimiser's parameters for a mesh of source `src` (the aligned grid route pays for turns)
   auto optimise_params_for = [&](MeshSource src) {
     OptimiseParams o = op;
-    if (use_grid && src == MeshSource::chart_grid) {
+    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes)) {
       o.turn_penalty = prm.aligned_turn_penalty;
       o.resample_every = prm.aligned_resample_every;
     }
@@ -1601,6 +1635,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   };
 
   double L = prm.edge_length;
+  double phase = 0;  // of MeshSource::offset_passes
   Mesh mesh;
   Path skeleton, start;  // start: where the final optimisation begins
   size_t used_iterations = 0;
@@ -1675,6 +1710,22 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         rel *= rp.rel_step;
       }
     }
+    if (try_offsets) {
+      // offset-pass candidates (a chart the offsets cannot use, e.g. a trimmed one: none)
+      for (double rel : prm.aligned_offset_spacings)
+        for (double ph : {0.0, 0.5}) {
+          ResolutionTrial t;
+          t.source = MeshSource::offset_passes;
+          t.edge_length = 4 * rel * r;
+          t.offset_phase = ph;
+          Path p;
+          if (!make_offsets(t.edge_length, ph, p)) continue;
+          EvalResult e;
+          if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+          t.U = e.U; t.O = e.O; t.cost = e.cost;
+          cands.push_back(t);
+        }
+    }
     // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
     const bool auto_budget = prm.optimise.iterations == 0;
     const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
@@ -1685,10 +1736,14 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       for (size_t c = 0; c < cands.size(); ++c) {
         if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
         ResolutionTrial& t = cands[c];
-        Mesh m;
-        if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
         Path p, o;
-        if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+        if (t.source == MeshSource::offset_passes) {
+          if (Status st = make_offsets(t.edge_length, t.offset_phase, p); !st) return st;
+        } else {
+          Mesh m;
+          if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
+          if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+        }
         OptimiseParams top = optimise_params_for(t.source);
         top.iterations = auto_budget ? 0 : trial_budget;
         top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
@@ -1708,6 +1763,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     }
     L = cands[best].edge_length;
     source = cands[best].source;
+    phase = cands[best].offset_phase;
     for (const ResolutionTrial& t : cands) trials.push_back(t);
     res.resolution = trials;
     // the search's own remeshing, skeletons and short optimisations count as "resolution"
@@ -1742,7 +1798,13 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.subdivide = detail::seconds_since(t);
   }
   if (!report("skeleton", 0)) return cancelled("skeleton");
-  if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) return st;
+  if (source == MeshSource::offset_passes) {
+    if (Status st = make_offsets(L, phase, skeleton); !st) return st;
+    res.skeleton_info = SkeletonInfo();
+    res.skeleton_info.components = 1;
+  } else if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) {
+    return st;
+  }
   // optimisation (continuing from the winning trial, if any, with the rest of the budget)
   {
     OptimiseParams fop = optimise_params_for(source);

@@ -521,6 +521,22 @@ static void test_plan(void) {
   CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
   CHECK(r.mesh_source == 0);
   pp.aligned_grid = 1;
+  /* automatic L: the search tries offset passes too (they win on this saddle), unless off */
+  CHECK(pp.aligned_offset_passes == 1);
+  {
+    const double fixed = pp.edge_length;
+    const uint64_t iters = op.iterations;
+    pp.edge_length = 0;
+    op.iterations = 3000;
+    CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
+    CHECK(r.mesh_source == 3);
+    pp.aligned_offset_passes = 0;
+    CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
+    CHECK(r.mesh_source == 2);
+    pp.aligned_offset_passes = 1;
+    pp.edge_length = fixed;
+    op.iterations = iters;
+  }
   pp.aligned_turn_penalty = -1;
   CHECK(nuc_plan(s, &pp, again, NULL, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
   CHECK(strstr(nuc_path_last_error(again), "aligned_turn_penalty") != NULL);

@@ -996,3 +996,155 @@ TEST_CASE("plan_path: strategy aligned on a charted surface walks a chart grid")
   CHECK(st.code == Code::invalid_argument);
   CHECK(st.message.find("chart") != std::string::npos);
 }
+
+namespace {
+// Distance from p to the polyline of waypoints [a, b) of `path`.
+double distance_to_polyline(const Vec3& p, const Path& path, size_t a, size_t b) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = a; i + 1 < b; ++i) {
+    const Vec3 u = path.waypoints[i].position, v = path.waypoints[i + 1].position;
+    const double t = std::min(1.0, std::max(0.0, (p - u).dot(v - u) / std::max(1e-300, (v - u).squaredNorm())));
+    best = std::min(best, (u + t * (v - u) - p).norm());
+  }
+  return best;
+}
+// Waypoint ranges [first, second) of the passes of an offset_passes() path on a saddle
+// (passes along x, alternately forwards and backwards): a pass ends where a step goes
+// against its direction or stands still in x (the connection to the next pass).
+std::vector<std::pair<size_t, size_t>> pass_ranges(const Path& p) {
+  std::vector<std::pair<size_t, size_t>> r;
+  size_t start = 0;
+  double dir = 0;
+  for (size_t i = 1; i < p.waypoints.size(); ++i) {
+    const double dx = p.waypoints[i].position.x() - p.waypoints[i - 1].position.x();
+    if (dir != 0 && dx * dir <= 0) {
+      r.push_back({start, i});
+      start = i;
+      dir = 0;
+    } else if (dir == 0 && dx != 0) {
+      dir = dx > 0 ? 1 : -1;
+    }
+  }
+  r.push_back({start, p.waypoints.size()});
+  return r;
+}
+}  // namespace
+
+TEST_CASE("offset_passes: geodesic parallels of the chart's centre line, equally spaced") {
+  // on a plane the passes are the lines y = (m + phase) spacing inside |y| <= a - margin
+  const SaddleSurface plane(0.0, 0.1, "plane");
+  OffsetPassParams op;
+  op.spacing = 0.04;
+  op.phase = 0.5;
+  op.lattice = 101;
+  Path p;
+  OffsetPassInfo info;
+  REQUIRE(offset_passes(plane, op, p, &info).ok());
+  CHECK(p.num_segments() == 1);
+  CHECK(info.passes == 4);  // y = -0.06, -0.02, 0.02, 0.06 (0.10 > 0.1 - 0.25 * 0.04)
+  CHECK(info.max_distance == doctest::Approx(0.1).epsilon(1e-9));
+  for (const Waypoint& w : p.waypoints) {
+    const double m = w.position.y() / 0.04 - 0.5;
+    CHECK(std::abs(m - std::round(m)) < 1e-6);
+    CHECK(std::abs(w.position.x()) <= 0.1 + 1e-12);
+  }
+  op.phase = 0;  // one pass on the centre line: 5 passes (0, +-0.04, +-0.08)
+  REQUIRE(offset_passes(plane, op, p, &info).ok());
+  CHECK(info.passes == 5);
+  // on the steep saddle the passes stay `spacing` apart on the surface although the chart's
+  // width across them is 3x larger in the middle than at the ends; the chart's rows would
+  // not: rows y = const spaced for the middle are 0.44x as far apart near the corners
+  const SaddleSurface steep(10.0, 0.15, "steep");
+  op.spacing = 0.04;
+  op.phase = 0.5;
+  op.lattice = 201;
+  REQUIRE(offset_passes(steep, op, p, &info).ok());
+  CHECK(info.passes > 10);
+  for (const Waypoint& w : p.waypoints) {
+    const SurfacePoint c = steep.closest_point(w.position);
+    CHECK((c.position - w.position).norm() < 1e-9);
+    CHECK(w.normal.dot(c.normal) > 1 - 1e-9);
+  }
+  const auto passes = pass_ranges(p);
+  REQUIRE(passes.size() == size_t(info.passes));
+  int checked = 0;
+  for (size_t k = 0; k + 1 < passes.size(); ++k)
+    for (size_t i = passes[k].first; i < passes[k].second; ++i) {
+      const Vec3& q = p.waypoints[i].position;
+      if (std::abs(q.x()) > 0.12 || std::abs(q.y()) > 0.12) continue;  // the ends and the border
+      // the nearer neighbouring pass (a partial pass may end before this point)
+      double d = distance_to_polyline(q, p, passes[k + 1].first, passes[k + 1].second);
+      if (k > 0) d = std::min(d, distance_to_polyline(q, p, passes[k - 1].first, passes[k - 1].second));
+      CHECK(d > 0.85 * op.spacing);  // chords across the curved surface are shorter than geodesics
+      CHECK(d < 1.05 * op.spacing);
+      ++checked;
+    }
+  CHECK(checked > 50);
+  // errors name the problem
+  const ParaboloidSurface wok(4.0, 0.15, "wok");  // disc domain: a trimmed chart
+  Status st = offset_passes(wok, op, p);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("trimmed") != std::string::npos);
+  const auto flat = flat_square(0.1);
+  st = offset_passes(*flat, op, p);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("chart") != std::string::npos);
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    OffsetPassParams b = op;
+    b.spacing = bad;
+    st = offset_passes(steep, b, p);
+    CHECK(st.code == Code::invalid_argument);
+    CHECK(st.message.find("spacing") != std::string::npos);
+  }
+  OffsetPassParams b = op;
+  b.lattice = 100;
+  CHECK(offset_passes(steep, b, p).code == Code::invalid_argument);
+}
+
+TEST_CASE("plan_path: strategy aligned also tries offset passes, deterministically") {
+  const SaddleSurface saddle(5.0, 0.07, "small saddle");
+  PlanParams pp;
+  pp.strategy = SkeletonStrategy::aligned;
+  pp.optimise.iterations_per_waypoint = 60;
+  pp.optimise.samples = 3000;
+  pp.resolution.samples = 2000;
+  pp.resolution.bisection_steps = 4;
+  pp.eval_samples = 5000;
+  PlanResult a, b;
+  REQUIRE(plan_path(saddle, pp, a).ok());
+  int offsets = 0;
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.source == MeshSource::offset_passes) {
+      ++offsets;
+      CHECK(t.optimised_cost >= 0);  // each got the short optimisation
+    }
+  CHECK(offsets == 2 * int(pp.aligned_offset_spacings.size()));
+  CHECK((a.source == MeshSource::offset_passes || a.source == MeshSource::chart_grid));
+  CHECK(std::string(mesh_source_name(MeshSource::offset_passes)) == "offset-passes");
+  // the winner is the candidate of lowest optimised Cost
+  double best = std::numeric_limits<double>::infinity();
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.optimised_cost >= 0) best = std::min(best, t.optimised_cost);
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.optimised_cost == best) {
+      CHECK(t.source == a.source);
+      CHECK(t.edge_length == a.edge_length);
+    }
+  CHECK(a.mesh.num_faces() > 0);  // a chart grid for pictures, also for offset passes
+  REQUIRE(plan_path(saddle, pp, b).ok());
+  CHECK(same_path(a.path, b.path));
+  // off: the grid's candidates only
+  pp.aligned_offset_spacings.clear();
+  REQUIRE(plan_path(saddle, pp, b).ok());
+  CHECK(b.source == MeshSource::chart_grid);
+  for (const ResolutionTrial& t : b.resolution) CHECK(t.source == MeshSource::chart_grid);
+  pp.aligned_offset_spacings = {1.0, -2.0};
+  Status st = plan_path(saddle, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("aligned_offset_spacings") != std::string::npos);
+  pp.aligned_offset_spacings = {1.0};
+  pp.source = MeshSource::offset_passes;  // chosen by the search only
+  st = plan_path(saddle, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("offset-passes") != std::string::npos);
+}

@@ -1019,7 +1019,8 @@ if _has("nuc_plan"):
                     ("progress", _PROGRESS), ("progress_user", _vp), ("aligned_grid", _i32),
                     ("aligned_turn_penalty", _dbl), ("aligned_resample_every", ctypes.c_uint64),
                     ("grid_adaptive_rows", _i32), ("fill_holes_rel", _dbl), ("fill_holes_edges", _dbl),
-                    ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl)]
+                    ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl),
+                    ("aligned_offset_passes", _i32)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1052,7 +1053,9 @@ if _has("nuc_plan"):
         fill_holes_rel, fill_holes_edges, corner_scale_rel (result["holes_filled"],
         result["warning_flags"]: 1 = the mesh stayed far finer than L), warn_covered_once_below
         (result["warning_flags"] 2 = less than that fraction covered exactly once, default 0.8),
-        (strategy "aligned" on a charted surface walks a chart grid: result["mesh_source"] 2).
+        aligned_offset_passes (strategy "aligned" on a charted surface walks a chart grid,
+        result["mesh_source"] 2, or on a full chart box, if the search finds them better,
+        passes at equal distance from its centre line, result["mesh_source"] 3; 0 = the grid only).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""
         if strategy not in _STRATEGIES:
             raise InvalidArgument(1, "unknown strategy %r" % (strategy,))
