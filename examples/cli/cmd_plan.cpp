@@ -230,8 +230,10 @@ int cmd_plan(const Args& args) {
          ", \"time_limit\": " + (use_time ? num(seconds) : std::string("null")) +
          ", \"fill_holes_rel\": " + num(pp.fill_holes_rel) + ", \"fill_holes_edges\": " + num(pp.fill_holes_edges) +
          ", \"corner_scale_rel\": " + num(pp.corner_scale_rel) +
+         ", \"warn_covered_once_below\": " + num(pp.warn_covered_once_below) +
          ", \"eval_samples\": " + std::to_string(pp.eval_samples) + ", \"deterministic\": " + (use_time ? "false" : "true") + "}";
-    j += ", \"holes_filled\": " + std::to_string(res.holes_filled) + ", \"warnings\": [";
+    j += ", \"holes_filled\": " + std::to_string(res.holes_filled) +
+         ", \"warning_flags\": " + std::to_string(res.warning_flags) + ", \"warnings\": [";
     for (size_t i = 0; i < res.warnings.size(); ++i) j += std::string(i ? ", " : "") + "\"" + json_escape(res.warnings[i]) + "\"";
     j += "]";
     j += ", \"seed\": " + std::to_string(pp.seed) + ", \"seeds\": {\"optimise\": " + std::to_string(res.optimise_seed) +
