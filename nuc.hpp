@@ -1741,6 +1741,30 @@ struct OptimiseParams {
   /// when (change of the objective) / samples + turn_penalty x (change of the turning
   /// angles at the waypoints it affects) < 0. 0 = the paper's rule (coverage only).
   double turn_penalty = 0;
+  /// After the corner rounding: rounds of sliver clearing (0 = none). Where a pass winds
+  /// around a point at a radius close to r (a U-turn around the point between its legs),
+  /// the point's distance to the poses hovers at r and the tool's disc leaves and
+  /// re-enters it: thin slivers (about r / 250 wide) that one pass counts three times or
+  /// more, too thin for the samples (Max = 3 on the steep saddle). A round finds them with
+  /// find_slivers() (with the metric's own poses), then tries up to sliver_proposals moves
+  /// (4 per probe of its patch, 6 sliver_proposals over all rounds) of up to sliver_step r
+  /// of the waypoints near them, keeping a move if it lowers the count on the probes
+  /// without turning a waypoint past the fold limit and without worsening the objective
+  /// on 2x fresh samples, or worsening it by one sample while the moves have spent less
+  /// than sliver_slack of the Cost in all. Rounds stop when one makes no move or when the
+  /// stage's work (pose-sample tests) would pass sliver_work times the optimisation's own
+  /// (OptimiseReport::samples_tested; so a short optimisation gets a short clearing, and
+  /// none if its first search would not fit). The round with the fewest slivers is kept
+  /// if it has fewer than the rounded path (OptimiseReport::slivers_before / after). Why
+  /// moves so small, and rounds: the metric resamples the path by arc length, so a move
+  /// shifts the poses of the rest of the path a little and may open slivers downstream,
+  /// which the next round's search finds. On the steep saddle, points with n >= 3 among
+  /// 1M fresh samples: 21 -> 0-3 (seeds 1-3) at the same Cost, +2-4 s (bench/table2).
+  int sliver_rounds = 16;
+  size_t sliver_proposals = 10000;
+  double sliver_step = 0.005;
+  double sliver_slack = 3e-4;
+  double sliver_work = 10;
 };
 
 /// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
@@ -1966,6 +1990,10 @@ struct OptimiseReport {
   size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
   size_t hot_spots = 0;             ///< hot-spot samples found (OptimiseParams::hot_spot_every)
   size_t redraws = 0;               ///< sample redraws (OptimiseParams::resample_every)
+  /// Sliver probes with n >= 3 (find_slivers()) before and after the sliver clearing
+  /// (OptimiseParams::sliver_rounds; equal when not kept, 0 and 0 when it did not run:
+  /// off, or its first search over its work budget), moves kept.
+  size_t slivers_before = 0, slivers_after = 0, sliver_moves = 0;
   std::vector<OptimiseTrace> trace;  ///< about 50 points over the run
 };
 
@@ -1997,6 +2025,19 @@ Path round_corners(const Surface& surface, const Path& path, int rounds);
 
 /// Area-uniform samples thinned to an even spread (see OptimiseParams::even_samples).
 void even_samples(const Surface& surface, size_t n, uint64_t seed, std::vector<Vec3>& out);
+
+/// Slivers counted three times or more by one pass (see OptimiseParams::sliver_rounds).
+/// The path's dense poses as evaluate_coverage() makes them (default ResampleParams); at
+/// each pose, the circles through it and the poses 0.15, 0.25, 0.4 and 0.6 r before and
+/// after it in its tangent plane; where a radius lies within 20 % of r, its centre is a
+/// site (sites closer than 0.1 r to one of the previous 64 are dropped); around each a square
+/// grid of 61 x 61 probes over 0.24 r (spacing r / 250) on the site's tangent plane, and
+/// their n(q) (coverage_counts()). `flagged` receives the probes with n >= 3 and `patch` (if not
+/// null) those and their grid neighbours (of at most 3000 flagged probes, evenly strided:
+/// the patch a sliver round works on). At most max_probes probes (sites beyond are
+/// skipped). Errors: those of evaluate_coverage()'s argument checks.
+Status find_slivers(const Surface& surface, const Path& path, const Tool& tool, std::vector<Vec3>& flagged,
+                    std::vector<Vec3>* patch = nullptr, size_t max_probes = 2000000);
 
 
 // [SECTION] Plan: the whole pipeline in one call
@@ -12009,6 +12050,212 @@ inline bool segments_cross_2d(const Vec2& p0, const Vec2& p1, const Vec2& q0, co
 
 }  // namespace detail
 
+namespace detail {
+// find_slivers() within a work budget: `work` (in/out) counts pose-probe tests (estimated
+// from the poses near each site); a detection that would take it past `budget` is not
+// made and sets *over.
+inline Status find_slivers_within(const Surface& surface, const Path& path, const Tool& tool, std::vector<Vec3>& flagged,
+                                  std::vector<Vec3>* patch, size_t max_probes, double budget, double& work, bool* over) {
+  flagged.clear();
+  if (patch) patch->clear();
+  if (over) *over = false;
+  EvalParams ep;
+  ep.tool = tool;
+  if (Status st = check_eval_arguments(surface, path, ep); !st) return st;
+  DensePoses P;
+  if (Status st = resample_path(surface, path, tool, ep.resample, P); !st) return st;
+  const double r = tool.radius;
+  const double hk = std::max(P.spacing, 1e-12 * r);
+  const int G = 61;
+  const double half = 0.12 * r, step = 2 * half / (G - 1);
+  std::vector<Vec3> site_c, site_n;
+  // the circles through poses i - k, i, i + k for reaches k of 0.15 - 0.6 r: a pass
+  // hovering at r from a point over a short stretch shows in the short ones, a long arc
+  // (a U-turn) in the long ones
+  std::array<Index, 4> reach;
+  const double reach_r[4] = {0.15, 0.25, 0.4, 0.6};
+  for (int m = 0; m < 4; ++m) reach[size_t(m)] = std::max<Index>(1, Index(std::lround(reach_r[m] * r / hk)));
+  for (Index sg = 0; sg < P.num_segments(); ++sg)
+    for (Index i = P.segment_offsets[sg]; i < P.segment_offsets[sg + 1]; ++i)
+      for (const Index k : reach) {
+        if (i - k < P.segment_offsets[sg] || i + k >= P.segment_offsets[sg + 1]) continue;
+        if (site_c.size() * size_t(G * G) + size_t(G * G) > max_probes) break;
+        const Vec3 n = P.normal[i];
+        const Vec3 e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+        const Vec3 a3 = P.position[i - k] - P.position[i], b3 = P.position[i + k] - P.position[i];
+        const Vec2 a(a3.dot(e1), a3.dot(e2)), b(b3.dot(e1), b3.dot(e2));
+        const double D = 2 * (a.x() * b.y() - a.y() * b.x());
+        if (!(std::abs(D) > 1e-12 * r * r)) continue;  // straight: no centre
+        const Vec2 c((b.y() * a.squaredNorm() - a.y() * b.squaredNorm()) / D, (a.x() * b.squaredNorm() - b.x() * a.squaredNorm()) / D);
+        if (!(std::abs(c.norm() - r) <= 0.2 * r)) continue;
+        const SurfacePoint sp = surface.closest_point(P.position[i] + c.x() * e1 + c.y() * e2);
+        if (!finite3(sp.position) || !finite3(sp.normal)) continue;
+        bool dup = false;
+        for (size_t q = site_c.size(); q-- > 0 && q + 64 >= site_c.size();)
+          if ((site_c[q] - sp.position).norm() < 0.1 * r) { dup = true; break; }
+        if (dup) continue;
+        site_c.push_back(sp.position);
+        site_n.push_back(sp.normal);
+      }
+  if (site_c.empty()) return Status::Ok();
+  std::vector<Vec3> probes;
+  probes.reserve(site_c.size() * size_t(G * G));
+  for (size_t si = 0; si < site_c.size(); ++si) {
+    const Vec3 e1 = site_n[si].unitOrthogonal(), e2 = site_n[si].cross(e1);
+    for (int x = 0; x < G; ++x)
+      for (int y = 0; y < G; ++y) {
+        // on the site's tangent plane (0.12 r from its centre, a few per mille of r off
+        // the surface where it bends at radius 2 r: nothing against the depth d)
+        probes.push_back(site_c[si] + (-half + step * x) * e1 + (-half + step * y) * e2);
+      }
+  }
+  {
+    PointGrid pg;
+    pg.build(P.position, r);
+    double est = 0;
+    for (const Vec3& c : site_c) {
+      size_t near = 0;
+      pg.for_each_range(c - Vec3::Constant(1.2 * r), c + Vec3::Constant(1.2 * r), [&](Index b, Index e) { near += size_t(e - b); });
+      est += double(near) * double(G * G);
+    }
+    if (work + est > budget) {
+      if (over) *over = true;
+      return Status::Ok();
+    }
+    work += est;
+  }
+  std::vector<int> cnt;
+  if (Status st = coverage_counts(P, tool, probes, cnt); !st) return st;
+  size_t n_flagged = 0;
+  for (int c : cnt) n_flagged += c >= 3;
+  const size_t stride = (n_flagged + 2999) / 3000;  // patch from at most 3000 of them
+  std::vector<char> take(patch ? probes.size() : 0, 0);
+  for (size_t si = 0; si < site_c.size(); ++si)
+    for (int x = 0; x < G; ++x)
+      for (int y = 0; y < G; ++y) {
+        const size_t at = si * size_t(G * G) + size_t(x * G + y);
+        if (cnt[at] < 3) continue;
+        flagged.push_back(probes[at]);
+        if (!patch || (flagged.size() - 1) % stride) continue;
+        for (int dx = -1; dx <= 1; ++dx)
+          for (int dy = -1; dy <= 1; ++dy)
+            if (x + dx >= 0 && y + dy >= 0 && x + dx < G && y + dy < G) take[si * size_t(G * G) + size_t((x + dx) * G + y + dy)] = 1;
+      }
+  if (patch)
+    for (size_t q = 0; q < probes.size(); ++q)
+      if (take[q]) patch->push_back(probes[q]);
+  return Status::Ok();
+}
+}  // namespace detail
+
+Status find_slivers(const Surface& surface, const Path& path, const Tool& tool, std::vector<Vec3>& flagged,
+                    std::vector<Vec3>* patch, size_t max_probes) {
+  double work = 0;
+  return detail::find_slivers_within(surface, path, tool, flagged, patch, max_probes,
+                                     std::numeric_limits<double>::infinity(), work, nullptr);
+}
+
+namespace detail {
+// OptimiseParams::sliver_rounds on `path` (the finished, rounded path): see there.
+inline Status clear_slivers(const Surface& surface, Path& path, const Tool& tool, const OptimiseParams& prm,
+                            const std::vector<Vec3>& check, double h, OptimiseReport& rep) {
+  const double r = tool.radius;
+  std::vector<Vec3> flagged, patch;
+  // work (pose-sample tests) up to sliver_work times the optimisation's own
+  const double budget = prm.sliver_work * double(rep.samples_tested);
+  double work = 0;
+  bool over = false;
+  auto detect = [&](const Path& p) { return find_slivers_within(surface, p, tool, flagged, &patch, 2000000, budget, work, &over); };
+  if (Status st = detect(path); !st) return st;
+  if (over) return Status::Ok();
+  rep.slivers_before = rep.slivers_after = flagged.size();
+  if (flagged.empty()) return Status::Ok();
+  IncrementalCoverage A;
+  A.init(path, tool, check, h);
+  if (prm.over_penalty > 0) A.set_over_penalty(prm.over_penalty);
+  const double fold = prm.fold_angle_deg * 3.14159265358979323846 / 180;
+  Rng rng(prm.seed ^ 0x51a7e5c1ea2ULL);
+  Path cur = path;
+  size_t moves = 0;
+  // moves may cost a check sample each, up to sliver_slack of the Cost in all
+  const long long slack = (long long)(prm.sliver_slack * double(check.size()));
+  long long spent = 0;
+  size_t tried = 0;
+  // the best state seen (each round moves the poses of the whole rest of the path a
+  // little, so a round may also make new slivers downstream)
+  size_t best = flagged.size();
+  double best_cost = A.cost();
+  size_t best_moves = 0;
+  Path best_path;
+  for (int round = 0; round < prm.sliver_rounds && !flagged.empty(); ++round) {
+    IncrementalCoverage B;
+    B.init(cur, tool, patch, h);
+    B.set_over_penalty(std::max(2, prm.over_penalty));
+    PointGrid pg;
+    pg.build(patch, r);
+    std::vector<Index> cand;
+    for (Index j = 0; j < A.size(); ++j) {
+      if (j <= A.seg_first(j) || j >= A.seg_last(j)) continue;
+      bool near = false;
+      const Vec3& p = A.position(j);
+      pg.for_each_range(p - Vec3::Constant(1.3 * r), p + Vec3::Constant(1.3 * r), [&](Index, Index) { near = true; });
+      if (near) cand.push_back(j);
+    }
+    if (cand.empty()) break;
+    // a few tries per probe: a round on a handful of slivers stays short
+    const size_t tries = std::min({prm.sliver_proposals, 4 * patch.size(), 6 * prm.sliver_proposals - std::min(6 * prm.sliver_proposals, tried)});
+    tried += tries;
+    if (tries == 0) break;  // all rounds together: at most 6 sliver_proposals
+    const size_t tested_before = A.samples_tested() + B.samples_tested();
+    const size_t moves_before = moves;
+    for (size_t it = 0; it < tries; ++it) {
+      const Index j = cand[size_t(rng.uniform() * double(cand.size())) % cand.size()];
+      const Vec3 t = A.position(j + 1) - A.position(j - 1);
+      const Vec3 side = A.normal(j).cross(t);
+      if (!(side.norm() > 0)) continue;
+      const double dist = (2 * rng.uniform() - 1) * prm.sliver_step * r;
+      const SurfacePoint sp = surface.closest_point(A.position(j) + dist * side.normalized());
+      if (!finite3(sp.position) || !finite3(sp.normal)) continue;
+      // no waypoint may turn past the fold limit (or past its own turn, if sharper)
+      bool folds = false;
+      for (Index i = j - 1; i <= j + 1 && !folds; ++i) {
+        if (i <= A.seg_first(i) || i >= A.seg_last(i)) continue;
+        auto P = [&](Index q) -> const Vec3& { return q == j ? sp.position : A.position(q); };
+        const double before = turn_at(&A.position(i - 1), A.position(i), &A.position(i + 1));
+        folds = turn_at(&P(i - 1), P(i), &P(i + 1)) > std::max(fold, before);
+      }
+      if (folds) continue;
+      const long long db = B.propose(j, sp.position, sp.normal);
+      if (db >= B.dev()) continue;
+      const long long worse = A.propose(j, sp.position, sp.normal) - A.dev();
+      if (worse > 0 && (worse > 1 || spent + worse > slack)) continue;
+      if (worse > 0) spent += worse;
+      A.commit();
+      B.commit();
+      ++moves;
+    }
+    work += double(A.samples_tested() + B.samples_tested() - tested_before);
+    if (moves == moves_before) break;  // stuck: the next round would find the same
+    cur = A.path(path);
+    if (Status st = detect(cur); !st) return st;
+    if (over) break;
+    if (flagged.size() < best) {
+      best = flagged.size();
+      best_cost = A.cost();
+      best_moves = moves;
+      best_path = cur;
+    }
+  }
+  if (best < rep.slivers_before) {
+    path = std::move(best_path);
+    rep.slivers_after = best;
+    rep.sliver_moves = best_moves;
+    rep.cost_after = best_cost;
+  }
+  return Status::Ok();
+}
+}  // namespace detail
+
 Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& prm, Path& out,
                      OptimiseReport* report) {
   auto t_start = std::chrono::steady_clock::now();
@@ -12037,6 +12284,16 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     return error(Code::invalid_argument, "optimise: turn_penalty must be >= 0 and finite");
   if (prm.over_penalty < 0 || prm.over_penalty > 1000)
     return error(Code::invalid_argument, "optimise: over_penalty must lie in [0, 1000]");
+  if (prm.sliver_rounds < 0 || prm.sliver_rounds > 100)
+    return error(Code::invalid_argument, "optimise: sliver_rounds must lie in [0, 100]");
+  if (!(prm.sliver_step > 0 && prm.sliver_step <= 0.1))
+    return error(Code::invalid_argument, "optimise: sliver_step must lie in (0, 0.1] (of r)");
+  if (!(prm.sliver_work >= 0) || !std::isfinite(prm.sliver_work))
+    return error(Code::invalid_argument, "optimise: sliver_work must be a finite number >= 0");
+  if (!(prm.sliver_slack >= 0 && prm.sliver_slack <= 0.01))
+    return error(Code::invalid_argument, "optimise: sliver_slack must lie in [0, 0.01] (of the Cost)");
+  if (prm.sliver_proposals > 100000000)
+    return error(Code::invalid_argument, "optimise: sliver_proposals must be at most 100 000 000");
   if (!(prm.fold_angle_deg > 0 && prm.fold_angle_deg <= 180))
     return error(Code::invalid_argument, "optimise: fold_angle_deg must lie in (0, 180]");
   {
@@ -12307,12 +12564,13 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   rep.cost_after = fc.cost();
   rep.trace.push_back({it, rep.seconds, fc.cost()});
   out = fc.path(path);
+  // fresh samples to judge the rounding and the sliver moves by (the path is fitted to
+  // the current ones, which would favour the polyline it was fitted as)
+  std::vector<Vec3> check;
+  if ((prm.round_corners > 0 || prm.sliver_rounds > 0) && result) draw(2 * n_samples, detail::mix_seed(prm.seed, 999), check);
   if (prm.round_corners > 0 && result) {
-    // kept only if the objective does not get worse, judged on fresh samples (the path
-    // is fitted to the current ones, which would favour the polyline it was fitted as)
+    // kept only if the objective does not get worse
     Path rounded = round_corners(surface, out, prm.round_corners);
-    std::vector<Vec3> check;
-    draw(2 * n_samples, detail::mix_seed(prm.seed, 999), check);
     IncrementalCoverage before, rc;
     before.init(out, tool, check, h);
     rc.init(rounded, tool, check, h);
@@ -12324,10 +12582,12 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
       rep.waypoints_after = out.size();
     }
   }
+  if (prm.sliver_rounds > 0 && result && !(prm.time_limit > 0 && elapsed() >= prm.time_limit)) {
+    if (Status st = detail::clear_slivers(surface, out, tool, prm, check, h, rep); !st) return st;
+  }
   if (report) *report = std::move(rep);
   return result;
 }
-
 
 // ---- plan_path ----------------------------------------------------------------------
 
@@ -12617,6 +12877,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
         top.progress = nullptr;
         top.round_corners = 0;  // the winner's path continues: round once, at the very end
+        top.sliver_rounds = 0;  // and clear its slivers once, at the very end
         OptimiseReport orep;
         if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
         t.optimised_cost = orep.cost_after;

@@ -568,6 +568,11 @@ void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
   op.even_samples = p.even_samples != 0;
   op.round_corners = p.round_corners;
   op.turn_penalty = p.turn_penalty;
+  op.sliver_rounds = p.sliver_rounds;
+  op.sliver_proposals = size_t(p.sliver_proposals);
+  op.sliver_step = p.sliver_step;
+  op.sliver_slack = p.sliver_slack;
+  op.sliver_work = p.sliver_work;
 }
 
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
@@ -1111,6 +1116,11 @@ void nuc_optimise_params_default(nuc_optimise_params* p) {
   p->even_samples = d.even_samples;
   p->round_corners = d.round_corners;
   p->turn_penalty = d.turn_penalty;
+  p->sliver_rounds = d.sliver_rounds;
+  p->sliver_proposals = d.sliver_proposals;
+  p->sliver_step = d.sliver_step;
+  p->sliver_slack = d.sliver_slack;
+  p->sliver_work = d.sliver_work;
 }
 
 nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise_params* params, nuc_path* out,
@@ -1145,6 +1155,9 @@ nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise
     r.waypoints_before = rep.waypoints_before; r.waypoints_after = rep.waypoints_after;
     r.stopped_by_time = rep.stopped_by_time ? 1 : 0;
     r.rounded = rep.rounded ? 1 : 0;
+    r.slivers_before = rep.slivers_before;
+    r.slivers_after = rep.slivers_after;
+    r.sliver_moves = rep.sliver_moves;
     std::string scratch;
     write_result(report, r, scratch, "nuc_optimise_report");
     out->path = std::move(result);  // on cancel: the path as optimised so far
@@ -1268,6 +1281,8 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     r.mesh_source = int32_t(pr.source);
     r.holes_filled = int32_t(pr.holes_filled);
     r.warning_flags = pr.warning_flags;
+    r.slivers_before = pr.optimise.slivers_before;
+    r.slivers_after = pr.optimise.slivers_after;
     write_result(result, r, out->last_error, "nuc_plan_result");
     if (out_skeleton) { out_skeleton->path = std::move(pr.skeleton); out_skeleton->last_error.clear(); }
     if (out_mesh) { out_mesh->mesh = std::move(pr.mesh); out_mesh->last_error.clear(); }

@@ -478,6 +478,13 @@ typedef struct nuc_optimise_params {
   double smooth_fraction;           /* proposals moving a waypoint towards its neighbours' midpoint: 0.15 */
   int32_t round_corners;            /* rounds of corner cutting after the last proposal (0..4): 2 */
   double turn_penalty;              /* Cost per radian of turning in the objective: 0 (coverage only) */
+  /* after the rounding: rounds clearing the slivers one pass covers three times or more
+   * (where it winds around a point at about r), 16 (0 = none); tries per round, 10 000;
+   * largest move / r, 0.005; Cost the moves may spend in all, 3e-4; work up to this
+   * many times the optimisation's own, 10 */
+  int32_t sliver_rounds;
+  uint64_t sliver_proposals;
+  double sliver_step, sliver_slack, sliver_work;
 } nuc_optimise_params;
 typedef struct nuc_optimise_report {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -485,6 +492,8 @@ typedef struct nuc_optimise_report {
   double seconds, cost_before, cost_after;
   int32_t waypoints_before, waypoints_after, stopped_by_time;
   int32_t rounded;      /* 1 if the corner rounding was kept (round_corners) */
+  /* sliver probes (r / 250 apart) counted >= 3 times before / after the sliver rounds, moves kept */
+  uint64_t slivers_before, slivers_after, sliver_moves;
 } nuc_optimise_report;
 NUC_API void nuc_optimise_params_default(nuc_optimise_params* params);
 /** Optimises `path` on `surface` into `out` (which may be `path`). On
@@ -547,6 +556,7 @@ typedef struct nuc_plan_result {
   int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid, 3 offset passes (no mesh walked; the mesh is a chart grid) */
   int32_t holes_filled; /* holes of the mesh closed before remeshing */
   uint32_t warning_flags; /* NUC_PLAN_WARNING_* bits: made, but held back by the input */
+  uint64_t slivers_before, slivers_after; /* the optimiser's sliver probes counted >= 3 times */
 } nuc_plan_result;
 /* The remeshed mesh has over twice the faces its area and boundaries give at L: boundary
  * corners, short features or holes hold it finer than the tool, and the path overlaps

@@ -419,6 +419,9 @@ static void test_optimise(void) {
   CHECK(nuc_optimise(s, path, &op, opt, &rep) == NUC_OK);
   CHECK(rep.proposals == 20000 && rep.accepted > 0 && rep.cost_after <= rep.cost_before);
   CHECK(rep.waypoints_after == (int32_t)nuc_path_waypoint_count(opt));
+  CHECK(op.sliver_rounds == 16 && op.sliver_proposals == 10000 && op.sliver_step == 0.005 && op.sliver_slack == 3e-4 &&
+        op.sliver_work == 10);
+  CHECK(rep.slivers_after <= rep.slivers_before);
   CHECK(nuc_evaluate(s, opt, &ep, &after, NULL, NULL, 0) == NUC_OK);
   CHECK(after.cost < before.cost); /* on independent samples too */
   /* the same seed and budget: the same path, bit for bit */
@@ -440,6 +443,10 @@ static void test_optimise(void) {
   CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_CANCELLED);
   CHECK(calls >= 1 && nuc_path_waypoint_count(again) > 0);
   op.progress = NULL;
+  op.sliver_step = 0; /* the C fields reach the optimiser */
+  CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+  CHECK(strstr(nuc_path_last_error(path), "sliver_step") != NULL);
+  op.sliver_step = 0.005;
   op.tool_radius = 0;
   CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_INVALID_ARGUMENT);
   CHECK(strlen(nuc_path_last_error(path)) > 0);

@@ -393,6 +393,133 @@ TEST_CASE("round_corners: the inner sliver of a corner, counted twice by one pas
   CHECK(twice[1] * 8 < twice[0]);
 }
 
+// A U-turn on a plane around c at radius r, its arc's radius wavering by 80 um: points
+// near c are at r from the arc over most of it, and the tool's disc leaves and re-enters
+// them (one pass, n >= 3).
+Path wavering_u_turn(const Vec3& c, double r) {
+  const double pi = 3.14159265358979323846;
+  Path p;
+  auto add = [&](const Vec3& v) {
+    Waypoint w;
+    w.position = v;
+    p.waypoints.push_back(w);
+  };
+  for (int i = 0; i <= 10; ++i) add(Vec3(c.x() - 0.1 + 0.01 * i, c.y() - r, 0));
+  const int n = 31;
+  for (int i = 1; i < n; ++i) {
+    const double th = -pi / 2 + pi * i / n, rho = r + 80e-6 * std::sin(2 * pi * i / 4.5);
+    add(c + rho * Vec3(std::cos(th), std::sin(th), 0));
+  }
+  for (int i = 10; i >= 0; --i) add(Vec3(c.x() - 0.1 + 0.01 * i, c.y() + r, 0));
+  p.end_segment();
+  return p;
+}
+
+// Points with n >= 3 on a 10 um grid over +-3 mm around c (brute force over the poses).
+int triple_points(const Surface& s, const Path& p, const Tool& tool, const Vec3& c) {
+  DensePoses P;
+  REQUIRE(resample_path(s, p, tool, ResampleParams(), P).ok());
+  int n = 0;
+  for (int a = -300; a <= 300; a += 2)
+    for (int b = -300; b <= 300; b += 2) n += coverage_count_brute(P, tool, c + Vec3(a * 1e-5, b * 1e-5, 0)) >= 3;
+  return n;
+}
+
+TEST_CASE("find_slivers: the points a wavering U-turn covers three times") {
+  const auto s = flat_square(0.3, 4);
+  const Tool tool;
+  const Vec3 c(0.15, 0.15, 0);
+  const Path p = wavering_u_turn(c, tool.radius);
+  REQUIRE(triple_points(*s, p, tool, c) > 100);  // the construction does what it says
+  std::vector<Vec3> flagged, patch;
+  REQUIRE(find_slivers(*s, p, tool, flagged, &patch).ok());
+  CHECK(flagged.size() > 50);
+  CHECK(patch.size() >= flagged.size());
+  DensePoses P;
+  REQUIRE(resample_path(*s, p, tool, ResampleParams(), P).ok());
+  for (const Vec3& q : flagged) {
+    CHECK(coverage_count_brute(P, tool, q) >= 3);  // each one a real sliver point
+    CHECK((q - c).norm() < 0.2 * tool.radius);
+  }
+  // a clean U-turn at a radius far from r (legs 3 r apart) has none
+  Path wide;
+  for (int i = 0; i <= 40; ++i) {
+    const double th = -1.5707963267948966 + 3.14159265358979323846 * i / 40;
+    Waypoint w;
+    w.position = c + 1.5 * tool.radius * Vec3(std::cos(th), std::sin(th), 0);
+    wide.waypoints.push_back(w);
+  }
+  wide.end_segment();
+  REQUIRE(find_slivers(*s, wide, tool, flagged, &patch).ok());
+  CHECK(flagged.empty());
+  CHECK(patch.empty());
+  // errors are those of the evaluation's argument checks
+  Tool bad;
+  bad.radius = -1;
+  CHECK(find_slivers(*s, p, bad, flagged).code == Code::invalid_argument);
+}
+
+TEST_CASE("optimise_path: sliver rounds clear most of a U-turn's slivers at the same Cost") {
+  const auto s = flat_square(0.3, 4);
+  const Tool tool;
+  const Vec3 c(0.15, 0.15, 0);
+  const Path p = wavering_u_turn(c, tool.radius);
+  OptimiseParams op;
+  op.iterations = 1;  // the sliver rounds alone, nearly
+  op.round_corners = 0;
+  op.seed = 3;
+  Path off, on;
+  OptimiseReport roff, ron;
+  op.sliver_rounds = 0;
+  REQUIRE(optimise_path(*s, p, tool, op, off, &roff).ok());
+  CHECK(roff.slivers_before == 0);
+  CHECK(roff.slivers_after == 0);
+  op.sliver_rounds = 16;
+  // one proposal buys no clearing (its work is budgeted against the optimisation's) ...
+  REQUIRE(optimise_path(*s, p, tool, op, on, &ron).ok());
+  CHECK(ron.slivers_before == 0);
+  CHECK(same_path(on, off));
+  // ... unless the budget allows it
+  op.sliver_work = 1e9;
+  REQUIRE(optimise_path(*s, p, tool, op, on, &ron).ok());
+  CAPTURE(ron.slivers_before);
+  CAPTURE(ron.slivers_after);
+  CHECK(ron.slivers_before > 50);
+  CHECK(ron.slivers_after * 2 < ron.slivers_before);
+  CHECK(ron.sliver_moves > 0);
+  std::vector<Vec3> flagged;
+  REQUIRE(find_slivers(*s, on, tool, flagged).ok());
+  CHECK(flagged.size() == ron.slivers_after);  // the report says what the path has
+  // independently of the probes: the dense grid's triple points at least halve
+  const int before = triple_points(*s, off, tool, c), after = triple_points(*s, on, tool, c);
+  CAPTURE(before);
+  CAPTURE(after);
+  CHECK(after * 2 < before);
+  // at the same Cost on fresh samples (the moves are tiny and may spend 3e-4 in all)
+  EvalParams ep;
+  ep.samples = 50000;
+  ep.seed = 11;
+  EvalResult e0, e1;
+  REQUIRE(evaluate_coverage(*s, off, ep, e0).ok());
+  REQUIRE(evaluate_coverage(*s, on, ep, e1).ok());
+  CHECK(e1.cost <= e0.cost + 1e-3);
+  CHECK(e1.length == doctest::Approx(e0.length).epsilon(1e-3));
+  // deterministic
+  Path again;
+  REQUIRE(optimise_path(*s, p, tool, op, again).ok());
+  CHECK(same_path(again, on));
+  // parameters
+  for (int k = 0; k < 4; ++k) {
+    OptimiseParams bad = op;
+    if (k == 0) bad.sliver_rounds = -1;
+    if (k == 1) bad.sliver_step = 0;
+    if (k == 2) bad.sliver_slack = 0.5;
+    if (k == 3) bad.sliver_work = -1;
+    Path o;
+    CHECK(optimise_path(*s, p, tool, bad, o).code == Code::invalid_argument);
+  }
+}
+
 TEST_CASE("optimise_path: cancellation, budgets and bad arguments") {
   const auto s = flat_square(0.2, 4);
   const Tool tool;

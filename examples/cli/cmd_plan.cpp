@@ -75,7 +75,7 @@ int cmd_plan(const Args& args) {
   const char* usage =
       "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate|chart-grid]\n"
       "                [--strategy S] [--iterations N | --time S] [--seed S] [--samples N]\n"
-      "                [--round K] [--keep-holes] [--corner-scale K] -o OUTDIR\n"
+      "                [--round K] [--slivers K] [--keep-holes] [--corner-scale K] -o OUTDIR\n"
       "  Plans a non-revisiting uniform coverage path on SURFACE (a mesh file or a built-in\n"
       "  name, see nuc surface --list; default saddle-middle) for a tool of radius R and\n"
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
@@ -87,7 +87,9 @@ int cmd_plan(const Args& args) {
       "  passes at equal distance on the surface from the chart's centre line; the\n"
       "  optimiser then also pays for turns; --mesh chart-grid gives any strategy the grid),\n"
       "  stochastic optimisation (its corners then rounded by K rounds of corner cutting,\n"
-      "  default 2, 0 = none), then a fresh evaluation with N samples (default 100000)\n"
+      "  default 2, 0 = none; then --slivers K rounds, default 16, 0 = none, clear the\n"
+      "  slivers a pass covers three times where it winds around a point at about r),\n"
+      "  then a fresh evaluation with N samples (default 100000)\n"
       "  and a seed of its own. Deterministic for a seed with the default (iteration)\n"
       "  budget; --time S stops the optimiser after S seconds instead (not deterministic).\n"
       "  Writes OUTDIR/path.csv, skeleton.csv, remeshed.ply, surface.ply, coverage.ply\n"
@@ -154,6 +156,11 @@ int cmd_plan(const Args& args) {
       if (!value(v) || !parse_u64("plan", a, v, k)) return 2;
       if (k > 4) return fail("plan", "--round expects 0 to 4 rounds", 2);
       pp.optimise.round_corners = int(k);
+    } else if (a == "--slivers") {
+      uint64_t k;
+      if (!value(v) || !parse_u64("plan", a, v, k)) return 2;
+      if (k > 100) return fail("plan", "--slivers expects 0 to 100 rounds", 2);
+      pp.optimise.sliver_rounds = int(k);
     } else if (a == "--keep-holes") {
       pp.fill_holes_rel = pp.fill_holes_edges = 0;
     } else if (a == "--corner-scale") {
@@ -246,7 +253,10 @@ int cmd_plan(const Args& args) {
          std::to_string(res.optimise.accepted) + ", \"rejected_fold\": " + std::to_string(res.optimise.rejected_fold) +
          ", \"waypoints\": " + std::to_string(res.optimise.waypoints_after) + ", \"model_cost\": " +
          num(res.optimise.cost_after) + ", \"stopped_by_time\": " + (res.optimise.stopped_by_time ? "true" : "false") +
-         ", \"rounded\": " + (res.optimise.rounded ? "true" : "false") + "}";
+         ", \"rounded\": " + (res.optimise.rounded ? "true" : "false") +
+         ", \"slivers_before\": " + std::to_string(res.optimise.slivers_before) +
+         ", \"slivers_after\": " + std::to_string(res.optimise.slivers_after) +
+         ", \"sliver_moves\": " + std::to_string(res.optimise.sliver_moves) + "}";
     j += ", \"resolution\": [";
     for (size_t i = 0; i < res.resolution.size(); ++i) {
       const nuc::ResolutionTrial& r = res.resolution[i];

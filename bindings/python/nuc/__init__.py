@@ -968,13 +968,16 @@ if _has("nuc_optimise"):
                     ("targeted_fraction", _dbl), ("smooth_ties", _i32), ("fold_angle_deg", _dbl),
                     ("progress_every", ctypes.c_uint64), ("even_samples", _i32), ("progress", _PROGRESS),
                     ("progress_user", _vp), ("smooth_fraction", _dbl), ("round_corners", _i32),
-                    ("turn_penalty", _dbl)]
+                    ("turn_penalty", _dbl), ("sliver_rounds", _i32), ("sliver_proposals", ctypes.c_uint64),
+                    ("sliver_step", _dbl), ("sliver_slack", _dbl), ("sliver_work", _dbl)]
 
     class _OptimiseReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),
                     ("rejected_fold", ctypes.c_uint64), ("samples_tested", ctypes.c_uint64), ("seconds", _dbl),
                     ("cost_before", _dbl), ("cost_after", _dbl), ("waypoints_before", _i32),
-                    ("waypoints_after", _i32), ("stopped_by_time", _i32), ("rounded", _i32)]
+                    ("waypoints_after", _i32), ("stopped_by_time", _i32), ("rounded", _i32),
+                    ("slivers_before", ctypes.c_uint64), ("slivers_after", ctypes.c_uint64),
+                    ("sliver_moves", ctypes.c_uint64)]
 
     _fn("nuc_optimise_params_default", None, _P(_OptimiseParams))
     _fn("nuc_optimise", _c_int, _SURF, _PATH, _P(_OptimiseParams), _PATH, _P(_OptimiseReport))
@@ -1034,7 +1037,8 @@ if _has("nuc_plan"):
                     ("time_subdivide", _dbl), ("time_skeleton", _dbl), ("time_optimise", _dbl),
                     ("time_evaluate", _dbl), ("time_total", _dbl), ("optimise_seed", ctypes.c_uint64),
                     ("eval_seed", ctypes.c_uint64), ("mesh_source", _i32), ("holes_filled", _i32),
-                    ("warning_flags", _u32)]
+                    ("warning_flags", _u32), ("slivers_before", ctypes.c_uint64),
+                    ("slivers_after", ctypes.c_uint64)]
 
     _fn("nuc_plan_params_default", None, _P(_PlanParams))
     _fn("nuc_plan", _c_int, _SURF, _P(_PlanParams), _PATH, _P(_PlanResult), _PATH, _MESH)

@@ -244,6 +244,11 @@ class OptimiseTests(unittest.TestCase):
         self.assertGreater(len(cm.exception.path), 0)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.optimise(s, path, tool_radius=0)
+        self.assertLessEqual(rep["slivers_after"], rep["slivers_before"])
+        off = nuc.optimise(s, path, iterations=20000, samples=3000, sliver_rounds=0).optimise_report
+        self.assertEqual((off["slivers_before"], off["slivers_after"], off["sliver_moves"]), (0, 0, 0))
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.optimise(s, path, sliver_slack=1.0)
 
 
 @unittest.skipUnless(hasattr(nuc, "plan"), "library without plan")
