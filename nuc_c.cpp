@@ -573,6 +573,7 @@ void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
   op.sliver_step = p.sliver_step;
   op.sliver_slack = p.sliver_slack;
   op.sliver_work = p.sliver_work;
+  op.sliver_max_area = p.sliver_max_area;
 }
 
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
@@ -1121,6 +1122,7 @@ void nuc_optimise_params_default(nuc_optimise_params* p) {
   p->sliver_step = d.sliver_step;
   p->sliver_slack = d.sliver_slack;
   p->sliver_work = d.sliver_work;
+  p->sliver_max_area = d.sliver_max_area;
 }
 
 nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise_params* params, nuc_path* out,

@@ -481,10 +481,11 @@ typedef struct nuc_optimise_params {
   /* after the rounding: rounds clearing the slivers one pass covers three times or more
    * (where it winds around a point at about r), 16 (0 = none); tries per round, 10 000;
    * largest move / r, 0.005; Cost the moves may spend in all, 3e-4; work up to this
-   * many times the optimisation's own, 10 */
+   * many times the optimisation's own, 10; none where the slivers cover more than this
+   * fraction of the surface, 3e-4 */
   int32_t sliver_rounds;
   uint64_t sliver_proposals;
-  double sliver_step, sliver_slack, sliver_work;
+  double sliver_step, sliver_slack, sliver_work, sliver_max_area;
 } nuc_optimise_params;
 typedef struct nuc_optimise_report {
   uint32_t struct_size; /* set by the caller (sizeof) */

@@ -130,7 +130,10 @@ struct OptimiseParams {
   /// than sliver_slack of the Cost in all. Rounds stop when one makes no move or when the
   /// stage's work (pose-sample tests) would pass sliver_work times the optimisation's own
   /// (OptimiseReport::samples_tested; so a short optimisation gets a short clearing, and
-  /// none if its first search would not fit). The round with the fewest slivers is kept
+  /// none if its first search would not fit), and none runs where the first search finds
+  /// slivers over more than sliver_max_area of the surface (the benchmark saddles: 2-7e-5;
+  /// real meshes at r = diagonal / 20, fandisk, cow: 1e-3 and more, where the moves cut
+  /// 5-30 % of them at no gain in C or Max and 10-40 % more time). The round with the fewest slivers is kept
   /// if it has fewer than the rounded path (OptimiseReport::slivers_before / after). Why
   /// moves so small, and rounds: the metric resamples the path by arc length, so a move
   /// shifts the poses of the rest of the path a little and may open slivers downstream,
@@ -141,6 +144,7 @@ struct OptimiseParams {
   double sliver_step = 0.005;
   double sliver_slack = 3e-4;
   double sliver_work = 10;
+  double sliver_max_area = 3e-4;
 };
 
 /// The optimiser's incremental coverage model (see OptimiseParams for the pose model):
@@ -1303,6 +1307,10 @@ inline Status clear_slivers(const Surface& surface, Path& path, const Tool& tool
   if (over) return Status::Ok();
   rep.slivers_before = rep.slivers_after = flagged.size();
   if (flagged.empty()) return Status::Ok();
+  // slivers over more than sliver_max_area of the surface: the path overlaps itself for
+  // other reasons (a mesh far rougher than the tool), and moves this small do not help
+  const double probe = 0.24 * r / 60;
+  if (double(flagged.size()) * probe * probe > prm.sliver_max_area * surface.area()) return Status::Ok();
   IncrementalCoverage A;
   A.init(path, tool, check, h);
   if (prm.over_penalty > 0) A.set_over_penalty(prm.over_penalty);
@@ -1421,6 +1429,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     return error(Code::invalid_argument, "optimise: sliver_rounds must lie in [0, 100]");
   if (!(prm.sliver_step > 0 && prm.sliver_step <= 0.1))
     return error(Code::invalid_argument, "optimise: sliver_step must lie in (0, 0.1] (of r)");
+  if (!(prm.sliver_max_area >= 0) || !std::isfinite(prm.sliver_max_area))
+    return error(Code::invalid_argument, "optimise: sliver_max_area must be a finite number >= 0");
   if (!(prm.sliver_work >= 0) || !std::isfinite(prm.sliver_work))
     return error(Code::invalid_argument, "optimise: sliver_work must be a finite number >= 0");
   if (!(prm.sliver_slack >= 0 && prm.sliver_slack <= 0.01))

@@ -420,7 +420,7 @@ static void test_optimise(void) {
   CHECK(rep.proposals == 20000 && rep.accepted > 0 && rep.cost_after <= rep.cost_before);
   CHECK(rep.waypoints_after == (int32_t)nuc_path_waypoint_count(opt));
   CHECK(op.sliver_rounds == 16 && op.sliver_proposals == 10000 && op.sliver_step == 0.005 && op.sliver_slack == 3e-4 &&
-        op.sliver_work == 10);
+        op.sliver_work == 10 && op.sliver_max_area == 3e-4);
   CHECK(rep.slivers_after <= rep.slivers_before);
   CHECK(nuc_evaluate(s, opt, &ep, &after, NULL, NULL, 0) == NUC_OK);
   CHECK(after.cost < before.cost); /* on independent samples too */

@@ -508,13 +508,23 @@ TEST_CASE("optimise_path: sliver rounds clear most of a U-turn's slivers at the 
   Path again;
   REQUIRE(optimise_path(*s, p, tool, op, again).ok());
   CHECK(same_path(again, on));
+  // slivers over more area than sliver_max_area: counted, not cleared
+  OptimiseParams wide_spread = op;
+  wide_spread.sliver_max_area = 0;
+  OptimiseReport rw;
+  REQUIRE(optimise_path(*s, p, tool, wide_spread, again, &rw).ok());
+  CHECK(rw.slivers_before == ron.slivers_before);
+  CHECK(rw.slivers_after == rw.slivers_before);
+  CHECK(rw.sliver_moves == 0);
+  CHECK(same_path(again, off));
   // parameters
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 5; ++k) {
     OptimiseParams bad = op;
     if (k == 0) bad.sliver_rounds = -1;
     if (k == 1) bad.sliver_step = 0;
     if (k == 2) bad.sliver_slack = 0.5;
     if (k == 3) bad.sliver_work = -1;
+    if (k == 4) bad.sliver_max_area = -1;
     Path o;
     CHECK(optimise_path(*s, p, tool, bad, o).code == Code::invalid_argument);
   }
