@@ -12055,6 +12055,8 @@ inline bool segments_cross_2d(const Vec2& p0, const Vec2& p1, const Vec2& q0, co
 }  // namespace detail
 
 namespace detail {
+// find_slivers()'s probe grid per site: kSliverGrid^2 probes over 0.24 r
+constexpr int kSliverGrid = 61;
 // find_slivers() within a work budget: `work` (in/out) counts pose-probe tests (estimated
 // from the poses near each site); a detection that would take it past `budget` is not
 // made and sets *over.
@@ -12070,7 +12072,7 @@ inline Status find_slivers_within(const Surface& surface, const Path& path, cons
   if (Status st = resample_path(surface, path, tool, ep.resample, P); !st) return st;
   const double r = tool.radius;
   const double hk = std::max(P.spacing, 1e-12 * r);
-  const int G = 61;
+  const int G = kSliverGrid;
   const double half = 0.12 * r, step = 2 * half / (G - 1);
   std::vector<Vec3> site_c, site_n;
   // the circles through poses i - k, i, i + k for reaches k of 0.15 - 0.6 r: a pass
@@ -12102,17 +12104,7 @@ inline Status find_slivers_within(const Surface& surface, const Path& path, cons
         site_n.push_back(sp.normal);
       }
   if (site_c.empty()) return Status::Ok();
-  std::vector<Vec3> probes;
-  probes.reserve(site_c.size() * size_t(G * G));
-  for (size_t si = 0; si < site_c.size(); ++si) {
-    const Vec3 e1 = site_n[si].unitOrthogonal(), e2 = site_n[si].cross(e1);
-    for (int x = 0; x < G; ++x)
-      for (int y = 0; y < G; ++y) {
-        // on the site's tangent plane (0.12 r from its centre, a few per mille of r off
-        // the surface where it bends at radius 2 r: nothing against the depth d)
-        probes.push_back(site_c[si] + (-half + step * x) * e1 + (-half + step * y) * e2);
-      }
-  }
+  // the work estimate first: a search over the budget builds no probes
   {
     PointGrid pg;
     pg.build(P.position, r);
@@ -12127,6 +12119,17 @@ inline Status find_slivers_within(const Surface& surface, const Path& path, cons
       return Status::Ok();
     }
     work += est;
+  }
+  std::vector<Vec3> probes;
+  probes.reserve(site_c.size() * size_t(G * G));
+  for (size_t si = 0; si < site_c.size(); ++si) {
+    const Vec3 e1 = site_n[si].unitOrthogonal(), e2 = site_n[si].cross(e1);
+    for (int x = 0; x < G; ++x)
+      for (int y = 0; y < G; ++y) {
+        // on the site's tangent plane (0.12 r from its centre, a few per mille of r off
+        // the surface where it bends at radius 2 r: nothing against the depth d)
+        probes.push_back(site_c[si] + (-half + step * x) * e1 + (-half + step * y) * e2);
+      }
   }
   std::vector<int> cnt;
   if (Status st = coverage_counts(P, tool, probes, cnt); !st) return st;
@@ -12176,7 +12179,7 @@ inline Status clear_slivers(const Surface& surface, Path& path, const Tool& tool
   if (flagged.empty()) return Status::Ok();
   // slivers over more than sliver_max_area of the surface: the path overlaps itself for
   // other reasons (a mesh far rougher than the tool), and moves this small do not help
-  const double probe = 0.24 * r / 60;
+  const double probe = 0.24 * r / (kSliverGrid - 1);  // find_slivers()'s probe spacing
   if (double(flagged.size()) * probe * probe > prm.sliver_max_area * surface.area()) return Status::Ok();
   IncrementalCoverage A;
   A.init(path, tool, check, h);
