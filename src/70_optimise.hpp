@@ -95,6 +95,14 @@ struct OptimiseParams {
   /// may not create one where the input path had none, nor make a path edge cross
   /// another (in the tangent plane; see optimise_path()).
   double fold_angle_deg = 120;
+  /// The crossing check of a move visits the path's waypoints near its edges; where more
+  /// than this many lie near one, the move is rejected (OptimiseReport::rejected_crowded).
+  /// Such a path overlaps itself tens of times (a mesh the remesher cannot coarsen, far
+  /// finer than the tool: CGAL's b9_mesh at r = diagonal / 20, Max 69, 2000-16000 near
+  /// each edge), no move helps it much, and checking them took a quarter of an hour; the
+  /// benchmark surfaces have 10-60, the elephant at r = diagonal / 40 up to 2000 (a few
+  /// long edges where the path jumps over its legs widen every neighbourhood). 0 = no limit.
+  size_t max_crossing_neighbours = 4000;
   /// Stage "optimise" progress: called about every `progress_every` proposals with the
   /// fraction of the budget used; returning false cancels (Code::cancelled).
   ProgressFn progress;
@@ -368,6 +376,8 @@ struct OptimiseReport {
   bool stopped_by_time = false;
   bool rounded = false;             ///< the corner rounding was kept (OptimiseParams::round_corners)
   size_t samples_tested = 0;        ///< samples examined by all proposals (a cost measure)
+  size_t crossing_visits = 0;       ///< path waypoints examined by the crossing checks (a cost measure)
+  size_t rejected_crowded = 0;      ///< of rejected_fold: moves where the path is too crowded to check (max_crossing_neighbours)
   size_t hot_spots = 0;             ///< hot-spot samples found (OptimiseParams::hot_spot_every)
   size_t redraws = 0;               ///< sample redraws (OptimiseParams::resample_every)
   /// Sliver probes with n >= 3 (find_slivers()) before and after the sliver clearing
@@ -1144,17 +1154,30 @@ class WaypointBuckets {
   template <class F>
   void for_each_near(const Vec3& p, double radius, F&& f) const {
     int c0[3], c1[3];
-    for (int k = 0; k < 3; ++k) {
-      c0[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - radius - origin_[k]) / cell_))));
-      c1[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] + radius - origin_[k]) / cell_))));
-    }
+    cell_range(p, radius, c0, c1);
     for (int z = c0[2]; z <= c1[2]; ++z)
       for (int y = c0[1]; y <= c1[1]; ++y)
         for (int x = c0[0]; x <= c1[0]; ++x)
           for (Index i : cells_[(size_t(z) * dims_[1] + y) * dims_[0] + x]) f(i);
   }
+  /// How many points for_each_near(p, radius) would visit (without visiting them).
+  size_t count_near(const Vec3& p, double radius) const {
+    int c0[3], c1[3];
+    cell_range(p, radius, c0, c1);
+    size_t n = 0;
+    for (int z = c0[2]; z <= c1[2]; ++z)
+      for (int y = c0[1]; y <= c1[1]; ++y)
+        for (int x = c0[0]; x <= c1[0]; ++x) n += cells_[(size_t(z) * dims_[1] + y) * dims_[0] + x].size();
+    return n;
+  }
 
  private:
+  void cell_range(const Vec3& p, double radius, int c0[3], int c1[3]) const {
+    for (int k = 0; k < 3; ++k) {
+      c0[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - radius - origin_[k]) / cell_))));
+      c1[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] + radius - origin_[k]) / cell_))));
+    }
+  }
   size_t cell_index(const Vec3& p) const {
     int c[3];
     for (int k = 0; k < 3; ++k) c[k] = std::max(0, std::min(dims_[k] - 1, int(std::floor((p[k] - origin_[k]) / cell_))));
@@ -1516,19 +1539,24 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     return detail::turn_at(&at(i - 1, moved), at(i, moved), &at(i + 1, moved));
   };
   // Crossings between the moved range's edges and path edges near them (projected on
-  // the tangent plane at the moved waypoint of each edge), before or after the move.
+  // the tangent plane at the moved waypoint of each edge), before or after the move; -1
+  // where more than max_crossing_neighbours waypoints lie near an edge (a path that
+  // overlaps itself many times over: checking it would cost hundreds of times the usual).
+  size_t crossing_visits = 0;
   auto crossings = [&](bool moved) {
     int count = 0;
     const Index f = fc.seg_first(m0), l = fc.seg_last(m0);
     for (Index e0 = std::max(f, m0 - 1); e0 < std::min(l, m0 + mc); ++e0) {
       const Index e1 = e0 + 1;
       const Vec3& C = at(e0, moved);
+      if (prm.max_crossing_neighbours > 0 && buckets.count_near(C, 2 * edge_cap) > prm.max_crossing_neighbours) return -1;
       const Vec3& D = at(e1, moved);
       const Vec3 nj = fc.normal(e0 >= m0 ? e0 : e1);
       const Vec3 ex = nj.unitOrthogonal(), ey = nj.cross(ex);
       auto to2 = [&](const Vec3& v) { return Vec2((v - C).dot(ex), (v - C).dot(ey)); };
       const Vec2 c2 = to2(C), d2 = to2(D);
       buckets.for_each_near(C, 2 * edge_cap, [&](Index a) {
+        ++crossing_visits;
         // edges (a, a+1) with a in the neighbourhood (each edge once: by its first end)
         if (a >= fc.seg_last(a)) return;
         const Index b = a + 1;
@@ -1698,7 +1726,11 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
     bool ok = true;
     for (Index i = std::max(f, m0 - 1); i <= std::min(l, m1 + 1) && ok; ++i)
       if (turn_m(i, true) > limit[i]) ok = false;
-    if (ok && crossings(true) > crossings(false)) ok = false;
+    if (ok) {
+      const int after = crossings(true), before = after < 0 ? -1 : crossings(false);
+      if (before < 0) ++rep.rejected_crowded;
+      if (before < 0 || after > before) ok = false;
+    }
     if (!ok) { ++rep.rejected_fold; continue; }
     fc.commit();
     for (Index i = m0; i <= m1; ++i) buckets.move(i, mp[size_t(i - m0)]);
@@ -1706,6 +1738,7 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   }
   rep.proposals = it;
   rep.samples_tested = fc.samples_tested();
+  rep.crossing_visits = crossing_visits;
   rep.seconds = elapsed();
   rep.cost_after = fc.cost();
   rep.trace.push_back({it, rep.seconds, fc.cost()});

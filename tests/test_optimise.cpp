@@ -318,6 +318,52 @@ TEST_CASE("optimise_path: no new fold-backs, no new crossings") {
   }
 }
 
+// Waypoints on the plane z = 0 of the flat square, with the up normal.
+Path plane_path(const std::vector<Vec2>& pts) {
+  Path p;
+  for (const Vec2& q : pts) {
+    Waypoint w;
+    w.position = Vec3(q.x(), q.y(), 0);
+    w.normal = Vec3(0, 0, 1);
+    p.waypoints.push_back(w);
+  }
+  p.end_segment();
+  return p;
+}
+
+TEST_CASE("optimise_path: a path crowded on itself is not checked at any price") {
+  // 200 passes over one strip, 0.1 mm apart, waypoints 2 mm apart: a crossing check
+  // visits the waypoints in the 5 cm box around an edge, about 200 x 25
+  const auto s = flat_square(0.2, 5);
+  const Tool tool;
+  std::vector<Vec2> pts;
+  for (int k = 0; k < 200; ++k)
+    for (int i = 0; i <= 60; ++i) pts.push_back(Vec2(k % 2 ? 0.16 - 0.002 * i : 0.04 + 0.002 * i, 0.09 + 0.0001 * k));
+  const Path p = plane_path(pts);
+  OptimiseParams op = small_budget(6000);
+  op.round_corners = 0;
+  op.sliver_rounds = 0;
+  op.max_crossing_neighbours = 1000;  // below the count at the strip's ends too
+  Path a, b, c;
+  OptimiseReport ra, rb, rc;
+  REQUIRE(optimise_path(*s, p, tool, op, a, &ra).ok());
+  CHECK(ra.rejected_crowded > 0);
+  CHECK(ra.rejected_crowded <= ra.rejected_fold);
+  REQUIRE(optimise_path(*s, p, tool, op, b, &rb).ok());
+  CHECK(same_path(a, b));  // deterministic
+  op.max_crossing_neighbours = 0;  // no limit: every move checked, visits many times more
+  REQUIRE(optimise_path(*s, p, tool, op, c, &rc).ok());
+  CHECK(rc.rejected_crowded == 0);
+  CAPTURE(ra.crossing_visits);
+  CAPTURE(rc.crossing_visits);
+  CHECK(rc.crossing_visits > 4 * ra.crossing_visits);
+  EvalParams ep;
+  ep.tool = tool;
+  ep.samples = 2000;
+  EvalResult e;
+  CHECK(evaluate_coverage(*s, a, ep, e).ok());  // a valid path all the same
+}
+
 TEST_CASE("round_corners: points on the surface, ends kept, corners spread") {
   auto s = make_builtin_surface("saddle-middle");
   // a zig-zag segment and a two-waypoint segment

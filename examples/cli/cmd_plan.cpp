@@ -251,6 +251,8 @@ int cmd_plan(const Args& args) {
     j += ", \"skeleton\": " + nuc::metrics_json(res.skeleton_eval);
     j += ", \"optimiser\": {\"proposals\": " + std::to_string(res.optimise.proposals) + ", \"accepted\": " +
          std::to_string(res.optimise.accepted) + ", \"rejected_fold\": " + std::to_string(res.optimise.rejected_fold) +
+         ", \"rejected_crowded\": " + std::to_string(res.optimise.rejected_crowded) +
+         ", \"crossing_visits\": " + std::to_string(res.optimise.crossing_visits) +
          ", \"waypoints\": " + std::to_string(res.optimise.waypoints_after) + ", \"model_cost\": " +
          num(res.optimise.cost_after) + ", \"stopped_by_time\": " + (res.optimise.stopped_by_time ? "true" : "false") +
          ", \"rounded\": " + (res.optimise.rounded ? "true" : "false") +
