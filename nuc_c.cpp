@@ -1198,6 +1198,7 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->corner_scale_rel = d.corner_scale_rel;
   p->warn_covered_once_below = d.warn_covered_once_below;
   p->aligned_offset_passes = d.aligned_offset_spacings.empty() ? 0 : 1;
+  p->drop_noisy_features = d.drop_noisy_features ? 1 : 0;
 }
 
 
@@ -1243,6 +1244,7 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.corner_scale_rel = p.corner_scale_rel;
     pp.warn_covered_once_below = p.warn_covered_once_below;
     if (!p.aligned_offset_passes) pp.aligned_offset_spacings.clear();
+    pp.drop_noisy_features = p.drop_noisy_features != 0;
     if (p.optimise) {
       nuc_optimise_params op;
       if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))
@@ -1285,6 +1287,7 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     r.warning_flags = pr.warning_flags;
     r.slivers_before = pr.optimise.slivers_before;
     r.slivers_after = pr.optimise.slivers_after;
+    r.features_dropped = pr.features_dropped ? 1 : 0;
     write_result(result, r, out->last_error, "nuc_plan_result");
     if (out_skeleton) { out_skeleton->path = std::move(pr.skeleton); out_skeleton->last_error.clear(); }
     if (out_mesh) { out_mesh->mesh = std::move(pr.mesh); out_mesh->last_error.clear(); }

@@ -540,6 +540,10 @@ typedef struct nuc_plan_params {
    * search also tries passes at equal distance on the surface from the chart's centre
    * line (mesh_source 3), 1; 0 = the chart grid only */
   int32_t aligned_offset_passes;
+  /* mesh surfaces: a remeshing that stays over twice as fine as L while it kept feature
+   * polylines is redone without features, and used when that halves its faces (creases
+   * of noise on scans), 1; 0 = features always kept */
+  int32_t drop_noisy_features;
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -558,6 +562,7 @@ typedef struct nuc_plan_result {
   int32_t holes_filled; /* holes of the mesh closed before remeshing */
   uint32_t warning_flags; /* NUC_PLAN_WARNING_* bits: made, but held back by the input */
   uint64_t slivers_before, slivers_after; /* the optimiser's sliver probes counted >= 3 times */
+  int32_t features_dropped; /* 1: remeshed without features (drop_noisy_features) */
 } nuc_plan_result;
 /* The remeshed mesh has over twice the faces its area and boundaries give at L: boundary
  * corners, short features or holes hold it finer than the tool, and the path overlaps

@@ -546,6 +546,14 @@ struct PlanParams {
   /// surfaces the tool fits (96-99 % on the benchmark surfaces); below it the tool is
   /// usually too large for parts of the surface.
   double warn_covered_once_below = 0.8;
+  /// A remeshing that stays over twice as fine as L (as for the warning
+  /// plan_warning_mesh_finer_than_edge) while it kept feature polylines is redone without
+  /// features (RemeshParams::feature_angle_deg = 0), and the result used when it has at most
+  /// half the faces: on a scan, creases of noise over 60 degrees form a network of short
+  /// polylines whose corners stay put (CGAL's femur: 1244 feature edges in 877 polylines,
+  /// 1770 faces at any L where about 70 fit, Cost 9.3). A CAD part whose real edges hold
+  /// its mesh fine loses them only where the tool is too large for its features anyway.
+  bool drop_noisy_features = true;
   /// Remeshing (paper Step 1); its target edge length is set by the plan. A MeshSurface is
   /// always remeshed from its own mesh. Other surfaces are remeshed from their
   /// tessellation at edge min(L/4, r/5) (isotropic in 3-D: the saddles' own tessellation
@@ -600,6 +608,7 @@ struct PlanResult {
   PlanTimings timings;
   uint64_t optimise_seed = 0, eval_seed = 0;  ///< the derived seeds used
   Index holes_filled = 0;    ///< holes of the mesh closed before remeshing (fill_holes_rel)
+  bool features_dropped = false;  ///< the mesh was remeshed without features (drop_noisy_features)
   uint32_t warning_flags = 0;         ///< PlanWarning bits
   std::vector<std::string> warnings;  ///< one sentence per warning, naming the figures
 };
@@ -1872,6 +1881,13 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   }
   ChartGrid grid;  // of the last chart_grid mesh made (its row directions and corner)
   RemeshReport remesh_report;  // of the last remeshing
+  // a mesh far finer than L: the skeleton's rows are too close and the path overlaps itself
+  // (expected: the area's equilateral triangles, plus about one per boundary edge)
+  auto expected_faces = [&](const Mesh& m, double L) {
+    return surface.area() / (std::sqrt(3.0) / 4 * L * L) + detail::boundary_length(m) / L;
+  };
+  auto finer_than_edge = [&](const Mesh& m, double L) { return double(m.num_faces()) > 2 * expected_faces(m, L) + 8; };
+  bool features_dropped = false;  // by the last remeshing (drop_noisy_features)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
@@ -1887,12 +1903,23 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
                  : error(Code::invalid_argument, "plan: surface '" + surface.name() +
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
                                                      "fitted to it (not a disk-like patch)");
-    } else if (mesh_surface) {
-      st = remesh(*mesh_surface, rm, m, &remesh_report);
-    } else if (src == MeshSource::remesh) {
+    } else if (mesh_surface || src == MeshSource::remesh) {
       Mesh fine;
-      st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
-      if (st) st = remesh(fine, rm, m, &remesh_report);
+      if (!mesh_surface) st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
+      const Mesh& input = mesh_surface ? *mesh_surface : fine;
+      if (st) st = remesh(input, rm, m, &remesh_report);
+      features_dropped = false;
+      if (st && prm.drop_noisy_features && remesh_report.feature_edges > 0 && finer_than_edge(m, L)) {
+        RemeshParams plain = rm;
+        plain.feature_angle_deg = 0;
+        Mesh m2;
+        RemeshReport rep2;
+        if (remesh(input, plain, m2, &rep2) && 2 * m2.num_faces() <= m.num_faces()) {
+          m = std::move(m2);
+          remesh_report = rep2;
+          features_dropped = true;
+        }
+      }
     } else {
       st = surface.tessellate(L, m);
     }
@@ -2081,11 +2108,10 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   res.edge_length = L;
   res.source = source;
   res.holes_filled = remesh_report.holes_filled;
+  res.features_dropped = features_dropped;
   if (source == MeshSource::remesh) {
-    // a mesh far finer than L: the skeleton's rows are too close and the path overlaps itself
-    // (expected: the area's equilateral triangles, plus about one per boundary edge)
-    const double expected = surface.area() / (std::sqrt(3.0) / 4 * L * L) + detail::boundary_length(mesh) / L;
-    if (double(mesh.num_faces()) > 2 * expected + 8) {
+    const double expected = expected_faces(mesh, L);
+    if (finer_than_edge(mesh, L)) {
       char b[400];
       std::snprintf(b, sizeof b,
                     "the mesh remeshed at edge L = %.4g has %d faces where its area and boundaries give about %.0f: "

@@ -508,6 +508,7 @@ static void test_plan(void) {
   free(w2);
   CHECK(r.mesh_source == 0); /* remeshed */
   CHECK(r.holes_filled == 0 && r.warning_flags == 0);
+  CHECK(pp.drop_noisy_features == 1 && r.features_dropped == 0); /* a smooth surface: nothing dropped */
   CHECK(pp.fill_holes_edges == 4 && pp.corner_scale_rel == 0.5 && pp.warn_covered_once_below == 0.8);
   /* the same plan held to covering everything once: warned, not refused */
   pp.warn_covered_once_below = 1;

@@ -801,6 +801,45 @@ TEST_CASE("plan_path: user meshes (closed, genus 1, holes)") {
   }
 }
 
+TEST_CASE("plan_path: creases of noise are dropped where they hold the mesh fine") {
+  // a 0.3 m square whose vertices (5 mm apart) are raised by 0 or 4 mm at random: creases
+  // over 60 degrees everywhere, a network of short feature polylines
+  uint64_t h = 12345;
+  auto noise = [&](double, double) {
+    h ^= h << 13; h ^= h >> 7; h ^= h << 17;
+    return (h >> 11) % 2 ? 0.004 : 0.0;
+  };
+  const Mesh m = nuctest::grid(60, 60, 0.3, 0.3, true, noise);
+  std::unique_ptr<MeshSurface> s;
+  REQUIRE(MeshSurface::create(m, s).ok());
+  PlanParams pp;
+  pp.edge_length = 0.08;
+  pp.optimise = small_budget(3000);
+  pp.eval_samples = 5000;
+  PlanResult kept, dropped;
+  pp.drop_noisy_features = false;
+  REQUIRE(plan_path(*s, pp, kept).ok());
+  pp.drop_noisy_features = true;
+  REQUIRE(plan_path(*s, pp, dropped).ok());
+  CHECK_FALSE(kept.features_dropped);
+  CHECK((kept.warning_flags & plan_warning_mesh_finer_than_edge) != 0);
+  CHECK(dropped.features_dropped);
+  CHECK((dropped.warning_flags & plan_warning_mesh_finer_than_edge) == 0);
+  CAPTURE(kept.mesh.num_faces());
+  CAPTURE(dropped.mesh.num_faces());
+  CHECK(2 * dropped.mesh.num_faces() <= kept.mesh.num_faces());
+  CHECK(dropped.eval.cost < 0.5 * kept.eval.cost);
+  // a smooth surface has no features: nothing to drop, the same plan either way
+  std::unique_ptr<MeshSurface> smooth;
+  REQUIRE(MeshSurface::create(nuctest::grid(20, 20, 0.3, 0.3, true, [](double x, double y) { return 0.3 * (x * x - y * y); }), smooth).ok());
+  PlanResult a, b;
+  REQUIRE(plan_path(*smooth, pp, a).ok());
+  pp.drop_noisy_features = false;
+  REQUIRE(plan_path(*smooth, pp, b).ok());
+  CHECK_FALSE(a.features_dropped);
+  CHECK(same_path(a.path, b.path));
+}
+
 TEST_CASE("plan_path: a plan covering too little once is a warning") {
   std::unique_ptr<MeshSurface> s;
   REQUIRE(MeshSurface::create(nuctest::sphere(16, 10, 0.08), s).ok());

@@ -240,6 +240,7 @@ int cmd_plan(const Args& args) {
          ", \"warn_covered_once_below\": " + num(pp.warn_covered_once_below) +
          ", \"eval_samples\": " + std::to_string(pp.eval_samples) + ", \"deterministic\": " + (use_time ? "false" : "true") + "}";
     j += ", \"holes_filled\": " + std::to_string(res.holes_filled) +
+         ", \"features_dropped\": " + (res.features_dropped ? "true" : "false") +
          ", \"warning_flags\": " + std::to_string(res.warning_flags) + ", \"warnings\": [";
     for (size_t i = 0; i < res.warnings.size(); ++i) j += std::string(i ? ", " : "") + "\"" + json_escape(res.warnings[i]) + "\"";
     j += "]";
@@ -293,6 +294,9 @@ int cmd_plan(const Args& args) {
     std::fprintf(stderr, "note: closed %d hole%s before remeshing: perimeter <= %.4g (%.3g r), or ragged and <= %.4g (%.3g L)\n",
                  int(res.holes_filled), res.holes_filled == 1 ? "" : "s", pp.fill_holes_rel * pp.tool.radius, pp.fill_holes_rel,
                  std::max(pp.fill_holes_rel * pp.tool.radius, pp.fill_holes_edges * res.edge_length), pp.fill_holes_edges);
+  if (res.features_dropped)
+    std::fprintf(stderr, "note: remeshed without feature lines: with them (creases over %.0f degrees) the mesh stayed "
+                         "over twice as fine as L = %.4g\n", pp.remesh.feature_angle_deg, res.edge_length);
   for (const std::string& w : res.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return 0;
 }

@@ -1024,7 +1024,7 @@ if _has("nuc_plan"):
                     ("aligned_turn_penalty", _dbl), ("aligned_resample_every", ctypes.c_uint64),
                     ("grid_adaptive_rows", _i32), ("fill_holes_rel", _dbl), ("fill_holes_edges", _dbl),
                     ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl),
-                    ("aligned_offset_passes", _i32)]
+                    ("aligned_offset_passes", _i32), ("drop_noisy_features", _i32)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1039,7 +1039,7 @@ if _has("nuc_plan"):
                     ("time_evaluate", _dbl), ("time_total", _dbl), ("optimise_seed", ctypes.c_uint64),
                     ("eval_seed", ctypes.c_uint64), ("mesh_source", _i32), ("holes_filled", _i32),
                     ("warning_flags", _u32), ("slivers_before", ctypes.c_uint64),
-                    ("slivers_after", ctypes.c_uint64)]
+                    ("slivers_after", ctypes.c_uint64), ("features_dropped", _i32)]
 
     _fn("nuc_plan_params_default", None, _P(_PlanParams))
     _fn("nuc_plan", _c_int, _SURF, _P(_PlanParams), _PATH, _P(_PlanResult), _PATH, _MESH)
@@ -1060,7 +1060,9 @@ if _has("nuc_plan"):
         (result["warning_flags"] 2 = less than that fraction covered exactly once, default 0.8),
         aligned_offset_passes (strategy "aligned" on a charted surface walks a chart grid,
         result["mesh_source"] 2, or on a full chart box, if the search finds them better,
-        passes at equal distance from its centre line, result["mesh_source"] 3; 0 = the grid only).
+        passes at equal distance from its centre line, result["mesh_source"] 3; 0 = the grid only),
+        drop_noisy_features (1: a remeshing held far finer than L by feature polylines is
+        redone without them where that halves its faces, result["features_dropped"]).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""
         if strategy not in _STRATEGIES:
             raise InvalidArgument(1, "unknown strategy %r" % (strategy,))

@@ -5,6 +5,7 @@ import math
 import os
 import tempfile
 import threading
+import random
 import unittest
 
 import nuc
@@ -278,6 +279,28 @@ class PlanTests(unittest.TestCase):
             nuc.plan(s, tool_radius=-1)
         with self.assertRaises(TypeError):
             nuc.plan(s, optimise={"no_such": 1})
+
+    def test_plan_drops_noisy_features(self):
+        # a 0.3 m square of 5 mm cells, vertices raised by 0 or 4 mm at random: creases of
+        # noise everywhere hold the remeshed mesh far finer than L unless they are dropped
+        rng = random.Random(5)
+        n = 60
+        lines = ["v %.6f %.6f %.6f" % (0.3 * i / n, 0.3 * j / n, 0.004 * rng.randint(0, 1))
+                 for j in range(n + 1) for i in range(n + 1)]
+        vid = lambda i, j: j * (n + 1) + i + 1
+        for j in range(n):
+            for i in range(n):
+                lines.append("f %d %d %d" % (vid(i, j), vid(i + 1, j), vid(i + 1, j + 1)))
+                lines.append("f %d %d %d" % (vid(i, j), vid(i + 1, j + 1), vid(i, j + 1)))
+        s = nuc.Surface.from_mesh(nuc.Mesh.from_bytes(("\n".join(lines) + "\n").encode(), "noisy.obj"))
+        opt = {"iterations": 2000, "samples": 2000}
+        kept = nuc.plan(s, edge_length=0.08, eval_samples=2000, optimise=opt, drop_noisy_features=0)
+        dropped = nuc.plan(s, edge_length=0.08, eval_samples=2000, optimise=opt)
+        self.assertEqual(kept.result["features_dropped"], 0)
+        self.assertEqual(kept.result["warning_flags"] & 1, 1)
+        self.assertEqual(dropped.result["features_dropped"], 1)
+        self.assertEqual(dropped.result["warning_flags"] & 1, 0)
+        self.assertLessEqual(2 * dropped.result["mesh_faces"], kept.result["mesh_faces"])
 
     def test_plan_aligned_chart_grid(self):
         s = nuc.Surface.builtin("saddle-middle")
