@@ -75,7 +75,7 @@ int cmd_plan(const Args& args) {
   const char* usage =
       "usage: nuc plan [SURFACE] [-r R] [-d D] [--edge L | --auto] [--mesh remesh|tessellate|chart-grid]\n"
       "                [--strategy S] [--iterations N | --time S] [--seed S] [--samples N]\n"
-      "                [--round K] [--slivers K] [--keep-holes] [--corner-scale K] -o OUTDIR\n"
+      "                [--round K] [--slivers K] [--keep-holes] [--keep-features] [--corner-scale K] -o OUTDIR\n"
       "  Plans a non-revisiting uniform coverage path on SURFACE (a mesh file or a built-in\n"
       "  name, see nuc surface --list; default saddle-middle) for a tool of radius R and\n"
       "  allowable depth D (metres, default 0.02 and 0.01): mesh at edge L (default --auto:\n"
@@ -97,7 +97,9 @@ int cmd_plan(const Args& args) {
       "  (the keys of nuc eval --json, plus parameters, seeds and stage timings).\n"
       "  A mesh's holes with a perimeter up to 2 pi r, and ragged ones (scans) up to\n"
       "  max(2 pi r, 4 L), are closed before remeshing (--keep-holes: none), and boundary corners kept K L apart (--corner-scale, default\n"
-      "  0.5; 0 = every sharp turn); a mesh that stays far finer than L is reported as a warning.\n";
+      "  0.5; 0 = every sharp turn); a mesh that stays far finer than L is reported as a warning.\n"
+      "  A remeshing held over twice as fine as L by its feature lines (creases over 60 degrees:\n"
+      "  on scans, noise) is redone without them where that halves its faces (--keep-features: never).\n";
   if (wants_help(args)) { std::fputs(usage, stdout); return 0; }
   std::string surface_arg = "saddle-middle", outdir;
   bool have_surface = false, fixed_edge = false, use_time = false;
@@ -163,6 +165,8 @@ int cmd_plan(const Args& args) {
       pp.optimise.sliver_rounds = int(k);
     } else if (a == "--keep-holes") {
       pp.fill_holes_rel = pp.fill_holes_edges = 0;
+    } else if (a == "--keep-features") {
+      pp.drop_noisy_features = false;
     } else if (a == "--corner-scale") {
       if (!value(v)) return fail("plan", "--corner-scale needs a value", 2);
       if (!parse_double("plan", a, v, pp.corner_scale_rel)) return 2;
@@ -238,6 +242,7 @@ int cmd_plan(const Args& args) {
          ", \"fill_holes_rel\": " + num(pp.fill_holes_rel) + ", \"fill_holes_edges\": " + num(pp.fill_holes_edges) +
          ", \"corner_scale_rel\": " + num(pp.corner_scale_rel) +
          ", \"warn_covered_once_below\": " + num(pp.warn_covered_once_below) +
+         ", \"drop_noisy_features\": " + (pp.drop_noisy_features ? "true" : "false") +
          ", \"eval_samples\": " + std::to_string(pp.eval_samples) + ", \"deterministic\": " + (use_time ? "false" : "true") + "}";
     j += ", \"holes_filled\": " + std::to_string(res.holes_filled) +
          ", \"features_dropped\": " + (res.features_dropped ? "true" : "false") +
