@@ -2096,6 +2096,9 @@ struct ResolutionTrial {
   double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
   double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
   double offset_phase = 0;        ///< MeshSource::offset_passes: OffsetPassParams::phase
+  /// Remeshed without features (PlanParams::drop_noisy_features); keep_features: the twin
+  /// candidate remeshed with them, which step 2 tries beside each such mesh.
+  bool features_dropped = false, keep_features = false;
 };
 
 struct PlanParams {
@@ -2173,7 +2176,8 @@ struct PlanParams {
   /// A remeshing that stays over twice as fine as L (as for the warning
   /// plan_warning_mesh_finer_than_edge) while it kept feature polylines is redone without
   /// features (RemeshParams::feature_angle_deg = 0), and the result used when it has at most
-  /// half the faces: on a scan, creases of noise over 60 degrees form a network of short
+  /// half the faces (with an automatic L the search also tries the mesh with its features
+  /// at that L, and the lower Cost wins): on a scan, creases of noise over 60 degrees form a network of short
   /// polylines whose corners stay put (CGAL's femur: 1244 feature edges in 877 polylines,
   /// 1770 faces at any L where about 70 fit, Cost 9.3). A CAD part whose real edges hold
   /// its mesh fine loses them only where the tool is too large for its features anyway.
@@ -12755,7 +12759,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   };
   auto finer_than_edge = [&](const Mesh& m, double L) { return double(m.num_faces()) > 2 * expected_faces(m, L) + 8; };
   bool features_dropped = false;  // by the last remeshing (drop_noisy_features)
-  auto make_mesh = [&](MeshSource src, double L, Mesh& m) -> Status {
+  auto make_mesh = [&](MeshSource src, double L, Mesh& m, bool allow_drop = true) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
     RemeshParams rm = prm.remesh;
@@ -12776,7 +12780,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       const Mesh& input = mesh_surface ? *mesh_surface : fine;
       if (st) st = remesh(input, rm, m, &remesh_report);
       features_dropped = false;
-      if (st && prm.drop_noisy_features && remesh_report.feature_edges > 0 && finer_than_edge(m, L)) {
+      if (st && allow_drop && prm.drop_noisy_features && remesh_report.feature_edges > 0 && finer_than_edge(m, L)) {
         RemeshParams plain = rm;
         plain.feature_angle_deg = 0;
         Mesh m2;
@@ -12858,6 +12862,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       Mesh m;
       if (Status st = make_mesh(src, t.edge_length, m); !st) return st;
       t.faces = m.num_faces();
+      t.features_dropped = features_dropped;
       Path p;
       if (Status st = make_skeleton(m, p, nullptr); !st) return st;
       EvalResult e;
@@ -12906,6 +12911,22 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
           faces_seen.push_back(t.faces);
           cands.push_back(t);
           ++c;
+          if (t.features_dropped) {
+            // the same L with the features kept competes: on a CAD part too small for the
+            // tool its edges may plan better, fine mesh and all
+            ResolutionTrial k = t;
+            k.keep_features = true;
+            k.features_dropped = false;
+            Mesh m;
+            if (Status st = make_mesh(src, k.edge_length, m, false); !st) return st;
+            k.faces = m.num_faces();
+            Path p;
+            if (Status st = make_skeleton(m, p, nullptr); !st) return st;
+            EvalResult e;
+            if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+            k.U = e.U; k.O = e.O; k.cost = e.cost;
+            cands.push_back(k);
+          }
         }
         rel *= rp.rel_step;
       }
@@ -12941,7 +12962,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
           if (Status st = make_offsets(t.edge_length, t.offset_phase, p); !st) return st;
         } else {
           Mesh m;
-          if (Status st = make_mesh(t.source, t.edge_length, m); !st) return st;
+          if (Status st = make_mesh(t.source, t.edge_length, m, !t.keep_features); !st) return st;
           if (Status st = make_skeleton(m, p, nullptr); !st) return st;
         }
         OptimiseParams top = optimise_params_for(t.source);
@@ -12965,12 +12986,13 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     L = cands[best].edge_length;
     source = cands[best].source;
     phase = cands[best].offset_phase;
+    const bool keep_features = cands[best].keep_features;
     for (const ResolutionTrial& t : cands) trials.push_back(t);
     res.resolution = trials;
     // the search's own remeshing, skeletons and short optimisations count as "resolution"
     res.timings.resolution = detail::seconds_since(ts);
     res.timings.remesh = res.timings.skeleton = res.timings.optimise = 0;
-    if (Status st = make_mesh(source, L, mesh); !st) return st;
+    if (Status st = make_mesh(source, L, mesh, !keep_features); !st) return st;
   }
   res.edge_length = L;
   res.source = source;

@@ -829,6 +829,26 @@ TEST_CASE("plan_path: creases of noise are dropped where they hold the mesh fine
   CAPTURE(dropped.mesh.num_faces());
   CHECK(2 * dropped.mesh.num_faces() <= kept.mesh.num_faces());
   CHECK(dropped.eval.cost < 0.5 * kept.eval.cost);
+  // automatic L: each candidate remeshed without features has a twin with them, same L
+  {
+    PlanParams ap = pp;
+    ap.edge_length = 0;
+    PlanResult a;
+    REQUIRE(plan_path(*s, ap, a).ok());
+    int twins = 0;
+    for (const ResolutionTrial& t : a.resolution)
+      if (t.keep_features) {
+        CHECK_FALSE(t.features_dropped);
+        const bool has_dropped = std::any_of(a.resolution.begin(), a.resolution.end(), [&](const ResolutionTrial& u) {
+          return u.features_dropped && u.edge_length == t.edge_length && u.optimised_cost >= 0;
+        });
+        CHECK(has_dropped);
+        CHECK(t.optimised_cost >= 0);  // both went through the short optimisation
+        ++twins;
+      }
+    CHECK(twins > 0);
+    CHECK(a.features_dropped);  // on noise the dropped mesh wins
+  }
   // a smooth surface has no features: nothing to drop, the same plan either way
   std::unique_ptr<MeshSurface> smooth;
   REQUIRE(MeshSurface::create(nuctest::grid(20, 20, 0.3, 0.3, true, [](double x, double y) { return 0.3 * (x * x - y * y); }), smooth).ok());

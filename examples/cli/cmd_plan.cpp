@@ -271,7 +271,8 @@ int cmd_plan(const Args& args) {
       j += std::string(i ? ", " : "") + "{\"mesh\": \"" + nuc::mesh_source_name(r.source) + "\", \"edge_length\": " +
            num(r.edge_length) + ", \"faces\": " + std::to_string(r.faces) +
            ", \"U\": " + num(r.U) + ", \"O\": " + num(r.O) + ", \"Cost\": " + num(r.cost) +
-           (r.optimised_cost >= 0 ? ", \"optimised_cost\": " + num(r.optimised_cost) : std::string()) + "}";
+           (r.optimised_cost >= 0 ? ", \"optimised_cost\": " + num(r.optimised_cost) : std::string()) +
+           (r.features_dropped ? ", \"features_dropped\": true" : "") + (r.keep_features ? ", \"keep_features\": true" : "") + "}";
     }
     j += "]}\n";
     std::FILE* f = std::fopen((dir + "metrics.json").c_str(), "wb");
