@@ -98,8 +98,9 @@ struct OptimiseParams {
   /// The crossing check of a move visits the path's waypoints near its edges; where more
   /// than this many lie near one, the move is rejected (OptimiseReport::rejected_crowded).
   /// Such a path overlaps itself tens of times (a mesh the remesher cannot coarsen, far
-  /// finer than the tool: CGAL's b9_mesh at r = diagonal / 20, Max 69, 2000-16000 near
-  /// each edge), no move helps it much, and checking them took a quarter of an hour; the
+  /// finer than the tool: CGAL's b9_mesh at r = diagonal / 20 with its creases kept
+  /// (PlanParams::drop_noisy_features false), Max 69, 2000-16000 near each edge), no move
+  /// helps it much, and checking them took a quarter of an hour; the
   /// benchmark surfaces have 10-60, the elephant at r = diagonal / 40 up to 2000 (a few
   /// long edges where the path jumps over its legs widen every neighbourhood). 0 = no limit.
   size_t max_crossing_neighbours = 4000;
