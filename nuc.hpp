@@ -12763,6 +12763,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   auto make_mesh = [&](MeshSource src, double L, Mesh& m, bool allow_drop = true) -> Status {
     const auto t = std::chrono::steady_clock::now();
     Status st;
+    features_dropped = false;
     RemeshParams rm = prm.remesh;
     rm.target_edge_length = L;
     rm.fill_holes_perimeter = prm.fill_holes_rel * r;
@@ -12780,7 +12781,6 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       if (!mesh_surface) st = surface.tessellate(std::min(L / 4, prm.tool.radius / 5), fine);
       const Mesh& input = mesh_surface ? *mesh_surface : fine;
       if (st) st = remesh(input, rm, m, &remesh_report);
-      features_dropped = false;
       if (st && allow_drop && prm.drop_noisy_features && remesh_report.feature_edges > 0 && finer_than_edge(m, L)) {
         RemeshParams plain = rm;
         plain.feature_angle_deg = 0;
