@@ -12856,12 +12856,14 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     ep.seed = search_seed;
     ep.keep_samples = false;
     std::vector<ResolutionTrial> trials;
-    auto trial = [&](MeshSource src, double rel, ResolutionTrial& t) -> Status {
+    // keep_features: remeshed with its features whatever drop_noisy_features says
+    auto trial = [&](MeshSource src, double rel, ResolutionTrial& t, bool keep_features = false) -> Status {
       t = ResolutionTrial();
       t.source = src;
       t.edge_length = rel * r;
+      t.keep_features = keep_features;
       Mesh m;
-      if (Status st = make_mesh(src, t.edge_length, m); !st) return st;
+      if (Status st = make_mesh(src, t.edge_length, m, !keep_features); !st) return st;
       t.faces = m.num_faces();
       t.features_dropped = features_dropped;
       Path p;
@@ -12915,17 +12917,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
           if (t.features_dropped) {
             // the same L with the features kept competes: on a CAD part too small for the
             // tool its edges may plan better, fine mesh and all
-            ResolutionTrial k = t;
-            k.keep_features = true;
-            k.features_dropped = false;
-            Mesh m;
-            if (Status st = make_mesh(src, k.edge_length, m, false); !st) return st;
-            k.faces = m.num_faces();
-            Path p;
-            if (Status st = make_skeleton(m, p, nullptr); !st) return st;
-            EvalResult e;
-            if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
-            k.U = e.U; k.O = e.O; k.cost = e.cost;
+            ResolutionTrial k;
+            if (Status st = trial(src, rel, k, true); !st) return st;
             cands.push_back(k);
           }
         }
