@@ -1199,6 +1199,8 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->warn_covered_once_below = d.warn_covered_once_below;
   p->aligned_offset_passes = d.aligned_offset_spacings.empty() ? 0 : 1;
   p->drop_noisy_features = d.drop_noisy_features ? 1 : 0;
+  p->aligned_ring_spiral = d.aligned_ring_spacings.empty() ? 0 : 1;
+  p->aligned_ring_turn_penalty = d.aligned_ring_turn_penalty;
 }
 
 
@@ -1245,6 +1247,8 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.warn_covered_once_below = p.warn_covered_once_below;
     if (!p.aligned_offset_passes) pp.aligned_offset_spacings.clear();
     pp.drop_noisy_features = p.drop_noisy_features != 0;
+    if (!p.aligned_ring_spiral) pp.aligned_ring_spacings.clear();
+    pp.aligned_ring_turn_penalty = p.aligned_ring_turn_penalty;
     if (p.optimise) {
       nuc_optimise_params op;
       if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))

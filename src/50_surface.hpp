@@ -107,6 +107,46 @@ struct OffsetPassInfo {
 /// Code::internal (no pass fits: spacing too large for the surface).
 Status offset_passes(const Surface& surface, const OffsetPassParams& params, Path& out, OffsetPassInfo* info = nullptr);
 
+// [SECTION] Ring spiral: a square spiral of geodesic parallels of the border
+/// Parameters of ring_spiral() (lengths in mesh units).
+struct RingSpiralParams {
+  /// Distance on the surface between neighbouring rings (about 2 r).
+  double spacing = 0.04;
+  /// Ring k runs at (k + phase) spacing from the border (0.5: the outer ring's disc just
+  /// reaches it).
+  double phase = 0.5;
+  /// Waypoints along a side, about this far apart (0 = spacing / 4).
+  double waypoint_spacing = 0;
+  /// Distance lattice, as OffsetPassParams::lattice / stencil.
+  int lattice = 301;
+  int stencil = 2;
+};
+
+/// What ring_spiral() made besides the path.
+struct RingSpiralInfo {
+  Index sides = 0;   ///< side pieces in the path (4 per ring; the last ring may be partial)
+  Index rings = 0;   ///< rings begun
+};
+
+/// A square spiral of geodesic parallels of the border on a charted surface whose chart is
+/// a full (u, v) box (as offset_passes()): the chart box's four sides are the border's,
+/// and side j of ring k is the level curve at distance (k + phase) spacing on the surface
+/// from border side j, walked counter-clockwise in the chart (v = min, u = max, v = max,
+/// u = min) from where it meets the previous side's curve to where it meets the next one's.
+/// One corner per ring (u = min, v = min) joins ring k's last side to ring k + 1's first,
+/// as a square spiral shortens its fourth side, so every side keeps its distance to the
+/// same side of the ring outside it. The spiral ends when a side has no length left.
+/// Why: back-and-forth passes turn by pi at every pass end, a ring turns by 2 pi plus the
+/// surface's twist per ring but covers two bands of the width; its sides are parallels of
+/// the border (no pass ends cut by it at a slant), and the turns sit at the corners, where
+/// the level curves of the four distances meet. On the steep saddle this is the layout
+/// that the optimiser brings below `paper`'s Cost at half its T (bench/table2).
+/// Distances: Dijkstra on the chart lattice as in offset_passes(); waypoints on the
+/// surface with its normals, one Path segment.
+/// Errors: Code::invalid_argument (no chart or a trimmed one, parameters out of range),
+/// Code::internal (not one side fits: spacing too large for the surface).
+Status ring_spiral(const Surface& surface, const RingSpiralParams& params, Path& out, RingSpiralInfo* info = nullptr);
+
 // [SECTION] Analytic surfaces: saddles and the wok
 /// A height field z = f(x, y) over a chart domain centred at the origin: the square
 /// [-a, a]^2 or the disc x^2 + y^2 <= a^2. The chart is (u, v) = (x, y); the normal is
@@ -480,6 +520,84 @@ Status chart_grid(const Surface& s, double cell, Mesh& out, ChartGrid* info, boo
   return Status::Ok();
 }
 
+namespace detail {
+
+// The chart-box lattice of offset_passes() and ring_spiral(): G x G surface points,
+// P[j * G + i] = S(lo + (hi - lo) (i, j) / (G - 1)). `who` names the caller in errors.
+struct ChartLattice {
+  int G = 0;
+  Vec2 lo, hi;
+  std::vector<Vec3> P;
+  Vec2 uv(double i, double j) const {
+    return Vec2(lo.x() + (hi.x() - lo.x()) * i / (G - 1), lo.y() + (hi.y() - lo.y()) * j / (G - 1));
+  }
+};
+
+inline Status chart_lattice(const Surface& s, const std::string& who, int lattice, int stencil, ChartLattice& out) {
+  if (!s.has_chart()) return error(Code::invalid_argument, who + ": surface '" + s.name() + "' has no (u, v) chart");
+  if (lattice < 17 || lattice > 4001 || lattice % 2 == 0)
+    return error(Code::invalid_argument, who + ": lattice must be odd and in [17, 4001]");
+  if (stencil < 1 || stencil > 8) return error(Code::invalid_argument, who + ": stencil must lie in [1, 8]");
+  const Eigen::AlignedBox2d box = s.chart_bounds();
+  if (box.isEmpty() || !(box.sizes().minCoeff() > 0))
+    return error(Code::invalid_argument, who + ": surface '" + s.name() + "' has an empty chart box");
+  const int G = out.G = lattice;
+  out.lo = box.min();
+  out.hi = box.max();
+  out.P.assign(size_t(G) * size_t(G), Vec3::Zero());
+  for (int j = 0; j < G; ++j)
+    for (int i = 0; i < G; ++i) {
+      const Vec2 uv = out.uv(i, j);
+      if (!s.chart_contains(uv))
+        return error(Code::invalid_argument, who + ": the chart of surface '" + s.name() +
+                                                 "' is trimmed (only full (u, v) boxes are supported)");
+      Vec3& q = out.P[size_t(j) * G + i];
+      q = s.eval(uv).position;
+      if (!q.allFinite())
+        return error(Code::invalid_argument, who + ": surface '" + s.name() + "' evaluates to a non-finite point");
+    }
+  return Status::Ok();
+}
+
+// Dijkstra on a G x G lattice of points Q[j * G + i] from the `sources` (distance 0): edges
+// to the stencil's primitive steps (gcd 1: the 16 up to a knight's move for stencil 2),
+// chord lengths as weights. Ties pop in node order, so the result is deterministic.
+inline void lattice_distances(const std::vector<Vec3>& Q, int G, int stencil, const std::vector<int>& sources,
+                              std::vector<double>& D) {
+  std::vector<std::array<int, 2>> steps;
+  for (int a = -stencil; a <= stencil; ++a)
+    for (int b = -stencil; b <= stencil; ++b) {
+      int x = std::abs(a), y = std::abs(b);
+      while (y) { const int t = x % y; x = y; y = t; }  // gcd: primitive steps only
+      if ((a || b) && x == 1) steps.push_back({a, b});
+    }
+  D.assign(size_t(G) * G, std::numeric_limits<double>::infinity());
+  using Entry = std::pair<double, int>;
+  std::vector<Entry> heap;
+  auto cmp = [](const Entry& x, const Entry& y) { return x.first > y.first || (x.first == y.first && x.second > y.second); };
+  for (int n : sources) { D[size_t(n)] = 0; heap.push_back({0.0, n}); }
+  std::make_heap(heap.begin(), heap.end(), cmp);
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), cmp);
+    const Entry e = heap.back();
+    heap.pop_back();
+    if (e.first > D[size_t(e.second)]) continue;
+    const int i = e.second % G, j = e.second / G;
+    for (const auto& st : steps) {
+      const int a = i + st[0], b = j + st[1];
+      if (a < 0 || b < 0 || a >= G || b >= G) continue;
+      const double nd = e.first + (Q[size_t(b) * G + a] - Q[size_t(j) * G + i]).norm();
+      if (nd < D[size_t(b) * G + a]) {
+        D[size_t(b) * G + a] = nd;
+        heap.push_back({nd, b * G + a});
+        std::push_heap(heap.begin(), heap.end(), cmp);
+      }
+    }
+  }
+}
+
+}  // namespace detail
+
 Status offset_passes(const Surface& s, const OffsetPassParams& prm, Path& out, OffsetPassInfo* info) {
   out.clear();
   if (info) *info = OffsetPassInfo();
@@ -491,70 +609,36 @@ Status offset_passes(const Surface& s, const OffsetPassParams& prm, Path& out, O
     return error(Code::invalid_argument, "offset_passes: end_margin must be >= 0 and finite");
   if (!(prm.waypoint_spacing >= 0) || !std::isfinite(prm.waypoint_spacing))
     return error(Code::invalid_argument, "offset_passes: waypoint_spacing must be >= 0 and finite");
-  if (prm.lattice < 17 || prm.lattice > 4001 || prm.lattice % 2 == 0)
-    return error(Code::invalid_argument, "offset_passes: lattice must be odd and in [17, 4001]");
-  if (prm.stencil < 1 || prm.stencil > 8) return error(Code::invalid_argument, "offset_passes: stencil must lie in [1, 8]");
-  const Eigen::AlignedBox2d box = s.chart_bounds();
-  if (box.isEmpty() || !(box.sizes().minCoeff() > 0))
-    return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' has an empty chart box");
-  const int G = prm.lattice;
-  const Vec2 lo = box.min(), hi = box.max();
-  // lattice points S(u, v) and the arc lengths along u and v (summed chords)
-  std::vector<Vec3> Puv(size_t(G) * size_t(G));
+  detail::ChartLattice lat;
+  if (Status st = detail::chart_lattice(s, "offset_passes", prm.lattice, prm.stencil, lat); !st) return st;
+  const int G = lat.G;
+  const std::vector<Vec3>& Puv = lat.P;
+  // the arc lengths along u and v (summed chords)
   double len_u = 0, len_v = 0;
   for (int j = 0; j < G; ++j)
     for (int i = 0; i < G; ++i) {
-      const Vec2 uv(lo.x() + (hi.x() - lo.x()) * i / (G - 1), lo.y() + (hi.y() - lo.y()) * j / (G - 1));
-      if (!s.chart_contains(uv))
-        return error(Code::invalid_argument, "offset_passes: the chart of surface '" + s.name() +
-                                                 "' is trimmed (only full (u, v) boxes are supported)");
-      Puv[size_t(j) * G + i] = s.eval(uv).position;
-      if (!Puv[size_t(j) * G + i].allFinite())
-        return error(Code::invalid_argument, "offset_passes: surface '" + s.name() + "' evaluates to a non-finite point");
       if (i > 0) len_u += (Puv[size_t(j) * G + i] - Puv[size_t(j) * G + i - 1]).norm();
       if (j > 0) len_v += (Puv[size_t(j) * G + i] - Puv[size_t(j - 1) * G + i]).norm();
     }
   // lattice (i along the centre line, j across it); ties go to u (as chart_grid())
   const bool along_u = len_u >= len_v * (1 - 1e-9);
   auto node = [&](int i, int j) { return along_u ? size_t(j) * G + i : size_t(i) * G + j; };
+  const Vec2 lo = lat.lo, hi = lat.hi;
   auto uv_at = [&](double i, double j) {
     const double a = i / (G - 1), b = j / (G - 1);
     return along_u ? Vec2(lo.x() + (hi.x() - lo.x()) * a, lo.y() + (hi.y() - lo.y()) * b)
                    : Vec2(lo.x() + (hi.x() - lo.x()) * b, lo.y() + (hi.y() - lo.y()) * a);
   };
   // D[j * G + i]: distance to the centre line j = jc, negative below it (Dijkstra)
-  std::vector<std::array<int, 2>> steps;
-  for (int a = -prm.stencil; a <= prm.stencil; ++a)
-    for (int b = -prm.stencil; b <= prm.stencil; ++b) {
-      int x = std::abs(a), y = std::abs(b);
-      while (y) { const int t = x % y; x = y; y = t; }  // gcd: primitive steps only
-      if ((a || b) && x == 1) steps.push_back({a, b});
-    }
   const int jc = (G - 1) / 2;
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> D(size_t(G) * G, inf);
-  using Entry = std::pair<double, int>;
-  std::vector<Entry> heap;
-  auto cmp = [](const Entry& x, const Entry& y) { return x.first > y.first || (x.first == y.first && x.second > y.second); };
-  for (int i = 0; i < G; ++i) { D[size_t(jc) * G + i] = 0; heap.push_back({0.0, jc * G + i}); }
-  std::make_heap(heap.begin(), heap.end(), cmp);
-  while (!heap.empty()) {
-    std::pop_heap(heap.begin(), heap.end(), cmp);
-    const Entry e = heap.back();
-    heap.pop_back();
-    if (e.first > D[size_t(e.second)]) continue;
-    const int i = e.second % G, j = e.second / G;
-    for (const auto& st : steps) {
-      const int a = i + st[0], b = j + st[1];
-      if (a < 0 || b < 0 || a >= G || b >= G) continue;
-      const double nd = e.first + (Puv[node(a, b)] - Puv[node(i, j)]).norm();
-      if (nd < D[size_t(b) * G + a]) {
-        D[size_t(b) * G + a] = nd;
-        heap.push_back({nd, b * G + a});
-        std::push_heap(heap.begin(), heap.end(), cmp);
-      }
-    }
-  }
+  std::vector<Vec3> Q(Puv.size());
+  for (int j = 0; j < G; ++j)
+    for (int i = 0; i < G; ++i) Q[size_t(j) * G + i] = Puv[node(i, j)];
+  std::vector<int> centre;
+  for (int i = 0; i < G; ++i) centre.push_back(jc * G + i);
+  std::vector<double> D;
+  detail::lattice_distances(Q, G, prm.stencil, centre, D);
   auto Dat = [&](int i, int j) { return j < jc ? -D[size_t(j) * G + i] : D[size_t(j) * G + i]; };
   double dmin = inf, dmax = -inf;
   for (int i = 0; i < G; ++i) dmin = std::min(dmin, Dat(i, 0)), dmax = std::max(dmax, Dat(i, G - 1));
@@ -612,6 +696,130 @@ Status offset_passes(const Surface& s, const OffsetPassParams& prm, Path& out, O
   }
   out.end_segment();
   if (info) info->passes = Index(passes.size());
+  return Status::Ok();
+}
+
+Status ring_spiral(const Surface& s, const RingSpiralParams& prm, Path& out, RingSpiralInfo* info) {
+  out.clear();
+  if (info) *info = RingSpiralInfo();
+  if (!s.has_chart()) return error(Code::invalid_argument, "ring_spiral: surface '" + s.name() + "' has no (u, v) chart");
+  if (!(prm.spacing > 0) || !std::isfinite(prm.spacing))
+    return error(Code::invalid_argument, "ring_spiral: spacing must be a finite number > 0");
+  if (!(prm.phase >= 0 && prm.phase < 1)) return error(Code::invalid_argument, "ring_spiral: phase must lie in [0, 1)");
+  if (!(prm.waypoint_spacing >= 0) || !std::isfinite(prm.waypoint_spacing))
+    return error(Code::invalid_argument, "ring_spiral: waypoint_spacing must be >= 0 and finite");
+  detail::ChartLattice lat;
+  if (Status st = detail::chart_lattice(s, "ring_spiral", prm.lattice, prm.stencil, lat); !st) return st;
+  const int G = lat.G;
+  // distance to each border side: 0 v = min (j = 0), 1 u = max (i = G - 1), 2 v = max, 3 u = min
+  std::vector<double> D[4];
+  for (int side = 0; side < 4; ++side) {
+    std::vector<int> src;
+    for (int t = 0; t < G; ++t) {
+      const int i = side == 0 ? t : side == 1 ? G - 1 : side == 2 ? G - 1 - t : 0;
+      const int j = side == 0 ? 0 : side == 1 ? t : side == 2 ? G - 1 : G - 1 - t;
+      src.push_back(j * G + i);
+    }
+    detail::lattice_distances(lat.P, G, prm.stencil, src, D[side]);
+  }
+  auto field = [&](int side, const Vec2& q) {  // bilinear in lattice coordinates
+    const double x = std::min(std::max(q.x(), 0.0), G - 1.0), y = std::min(std::max(q.y(), 0.0), G - 1.0);
+    const int i = std::min(int(x), G - 2), j = std::min(int(y), G - 2);
+    const double fx = x - i, fy = y - j;
+    const std::vector<double>& d = D[side];
+    const size_t n = size_t(j) * G + i;
+    return (1 - fx) * (1 - fy) * d[n] + fx * (1 - fy) * d[n + 1] + (1 - fx) * fy * d[n + G] + fx * fy * d[n + G + 1];
+  };
+  // side `side` in lattice coordinates: t along its direction of travel, depth inward
+  auto at = [&](int side, double t, double depth) {
+    switch (side) {
+      case 0: return Vec2(t, depth);
+      case 1: return Vec2(G - 1 - depth, t);
+      case 2: return Vec2(G - 1 - t, G - 1 - depth);
+      default: return Vec2(depth, G - 1 - t);
+    }
+  };
+  // the level curve {D_side = level} at t: the first crossing going inward from the side
+  auto curve = [&](int side, double level, double t, Vec2& q) {
+    double before = field(side, at(side, t, 0));
+    for (int d = 1; d < G; ++d) {
+      const double v = field(side, at(side, t, d));
+      if (v >= level) {
+        const double f = v > before ? std::min(1.0, std::max(0.0, (level - before) / (v - before))) : 0.0;
+        q = at(side, t, d - 1 + f);
+        return true;
+      }
+      before = v;
+    }
+    return false;
+  };
+  const double sp = prm.spacing, ws = prm.waypoint_spacing > 0 ? prm.waypoint_spacing : sp / 4;
+  auto level_of = [&](long J) { return (double(J / 4) + prm.phase) * sp; };  // side piece J = 4 ring + side
+  SurfacePoint last;
+  double acc = 0;
+  auto emit = [&](const Vec2& q, bool force) {
+    const SurfacePoint p = s.eval(lat.uv(q.x(), q.y()));
+    if (!out.waypoints.empty()) acc += (p.position - last.position).norm();
+    last = p;
+    if (out.waypoints.empty() || force || acc >= ws) {
+      Waypoint w;
+      w.position = p.position;
+      w.normal = p.normal;
+      out.waypoints.push_back(w);
+      acc = 0;
+    }
+  };
+  const int steps = 4 * (G - 1);
+  Index sides = 0;
+  for (long J = 0; J < 4L * G; ++J) {
+    const int side = int(J % 4), prev = (side + 3) % 4, next = (side + 1) % 4;
+    const double level = level_of(J), level_prev = J == 0 ? -1.0 : level_of(J - 1), level_next = level_of(J + 1);
+    // inside(t): the curve exists there, past the previous side's curve and short of the next's
+    auto state = [&](double t, Vec2& q) {  // 0 before the piece, 1 on it, 2 after it
+      if (!curve(side, level, t, q)) return 2;
+      if (field(prev, q) < level_prev) return 0;
+      return field(next, q) < level_next ? 2 : 1;
+    };
+    std::vector<Vec2> pts;
+    int k0 = -1;
+    Vec2 q;
+    for (int k = 0; k <= steps; ++k) {
+      const int st = state(double(k) * (G - 1) / steps, q);
+      if (st == 1) {
+        if (k0 < 0) k0 = k;
+        pts.push_back(q);
+      } else if (st == 2 && k0 >= 0) {
+        break;
+      }
+    }
+    if (pts.size() < 2) break;
+    // the ends where the neighbouring curves cross this one (bisection between samples)
+    auto refine = [&](double a, double b, int want_at_a) {  // state(a) == want_at_a != state(b)
+      for (int it = 0; it < 30; ++it) {
+        const double m = 0.5 * (a + b);
+        Vec2 r;
+        (state(m, r) == want_at_a ? a : b) = m;
+      }
+      return want_at_a == 1 ? a : b;
+    };
+    const double h = double(G - 1) / steps;
+    const double t0 = k0, t1 = k0 + double(pts.size()) - 1;
+    if (k0 > 0 && J > 0) {
+      Vec2 r;
+      if (curve(side, level, refine((t0 - 1) * h, t0 * h, 0), r)) pts.front() = r;
+    }
+    if (t1 < steps) {
+      Vec2 r;
+      if (curve(side, level, refine(t1 * h, (t1 + 1) * h, 1), r)) pts.back() = r;
+    }
+    ++sides;
+    // a corner is one waypoint: the previous piece's end stands for this piece's start
+    for (size_t k = (sides > 1 ? 1 : 0); k < pts.size(); ++k) emit(pts[k], k + 1 == pts.size());
+  }
+  if (out.waypoints.size() < 2)
+    return error(Code::internal, "ring_spiral: no ring fits on surface '" + s.name() + "' at spacing " + std::to_string(sp));
+  out.end_segment();
+  if (info) info->sides = sides, info->rings = (sides + 3) / 4;
   return Status::Ok();
 }
 

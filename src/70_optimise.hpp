@@ -462,6 +462,9 @@ enum class MeshSource : int {
   /// apart, as on the chart grid; see PlanParams::aligned_offset_spacings); the mesh kept
   /// for pictures is chart_grid(L).
   offset_passes = 3,
+  /// No mesh walked: the skeleton is ring_spiral() at spacing L / 2 (see
+  /// PlanParams::aligned_ring_spacings); the mesh kept for pictures is chart_grid(L).
+  ring_spiral = 4,
 };
 const char* mesh_source_name(MeshSource s) noexcept;
 
@@ -517,6 +520,18 @@ struct PlanParams {
   /// saddle they win (N = 10k: Cost 0.009 / 0.017 at T 33 / 56, against the grid's 0.015 /
   /// 0.024 at T 36 / 61); on the steep one the grid does. Empty: the grid only.
   std::vector<double> aligned_offset_spacings{1.0, 1.03};
+  /// Strategy `aligned` on such a surface: step 2 also tries ring_spiral() square spirals
+  /// (geodesic parallels of the four border sides) at these spacings times 2 r, with the
+  /// same short optimisation. Empty: none.
+  std::vector<double> aligned_ring_spacings{1.0, 0.975};
+  /// The optimiser's turn penalty on a ring_spiral() candidate (in place of
+  /// aligned_turn_penalty). Lower, because a spiral's turning is in its corners and in the
+  /// surface's twist along its sides, which moves barely change, while its gaps sit where
+  /// the border distances' level curves kink (half-way along a side on the saddles) and
+  /// bending a side there is worth a few radians: on the steep saddle (seeds 1 / 2 / 3) T is
+  /// 92 / 98 / 98 at Cost 0.018 / 0.020 / 0.017 (N = 10k) against `paper`'s 160 / 167 / 165
+  /// at 0.019 / 0.024 / 0.023; at 1e-3 it is T 64 at 0.022.
+  double aligned_ring_turn_penalty = 2.5e-4;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -1796,6 +1811,7 @@ const char* mesh_source_name(MeshSource s) noexcept {
     case MeshSource::tessellate: return "tessellate";
     case MeshSource::chart_grid: return "chart-grid";
     case MeshSource::offset_passes: return "offset-passes";
+    case MeshSource::ring_spiral: return "ring-spiral";
   }
   return "unknown";
 }
@@ -1835,13 +1851,19 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   if (prm.eval_samples < 1) return error(Code::invalid_argument, "plan: eval_samples must be at least 1");
   if (!(prm.aligned_turn_penalty >= 0) || !std::isfinite(prm.aligned_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
-  if (prm.source == MeshSource::offset_passes)
+  if (!(prm.aligned_ring_turn_penalty >= 0) || !std::isfinite(prm.aligned_ring_turn_penalty))
+    return error(Code::invalid_argument, "plan: aligned_ring_turn_penalty must be >= 0 and finite");
+  if (prm.source == MeshSource::offset_passes || prm.source == MeshSource::ring_spiral)
     return error(Code::invalid_argument,
-                 "plan: source offset-passes is not a mesh to ask for: strategy aligned's search tries it "
-                 "(aligned_offset_spacings)");
+                 std::string("plan: source ") + mesh_source_name(prm.source) +
+                     " is not a mesh to ask for: strategy aligned's search tries it (aligned_offset_spacings, "
+                     "aligned_ring_spacings)");
   for (double sp : prm.aligned_offset_spacings)
     if (!(sp > 0) || !std::isfinite(sp))
       return error(Code::invalid_argument, "plan: aligned_offset_spacings must be finite and > 0 (got " + std::to_string(sp) + ")");
+  for (double sp : prm.aligned_ring_spacings)
+    if (!(sp > 0) || !std::isfinite(sp))
+      return error(Code::invalid_argument, "plan: aligned_ring_spacings must be finite and > 0 (got " + std::to_string(sp) + ")");
   if (!(prm.corner_scale_rel >= 0) || !std::isfinite(prm.corner_scale_rel))
     return error(Code::invalid_argument, "plan: corner_scale_rel must be >= 0 and finite");
   if (!(prm.fill_holes_rel >= 0) || !std::isfinite(prm.fill_holes_rel) || !(prm.fill_holes_edges >= 0) ||
@@ -1904,7 +1926,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
-    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes) {
+    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
                  : error(Code::invalid_argument, "plan: surface '" + surface.name() +
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
@@ -1951,6 +1973,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   // strategy aligned's offset passes (in the surface's own chart only: the waypoints must
   // lie on the surface itself)
   const bool try_offsets = use_grid && chart == &surface && !prm.aligned_offset_spacings.empty();
+  const bool try_rings = use_grid && chart == &surface && !prm.aligned_ring_spacings.empty();
   auto make_offsets = [&](double L, double phase, Path& p) -> Status {
     const auto t = std::chrono::steady_clock::now();
     OffsetPassParams opp;
@@ -1960,13 +1983,27 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.skeleton += detail::seconds_since(t);
     return st;
   };
+  auto make_rings = [&](double L, Path& p) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    RingSpiralParams rsp;
+    rsp.spacing = L / 2;
+    Status st = ring_spiral(surface, rsp, p);
+    res.timings.skeleton += detail::seconds_since(t);
+    return st;
+  };
+  // the skeleton of a search candidate or of the final source
+  auto make_path = [&](MeshSource src, double L, double phase, const Mesh& m, Path& p) -> Status {
+    if (src == MeshSource::offset_passes) return make_offsets(L, phase, p);
+    if (src == MeshSource::ring_spiral) return make_rings(L, p);
+    return make_skeleton(m, p, nullptr);
+  };
   OptimiseParams op = prm.optimise;
   op.seed = res.optimise_seed;
   // the optimiser's parameters for a mesh of source `src` (the aligned grid route pays for turns)
   auto optimise_params_for = [&](MeshSource src) {
     OptimiseParams o = op;
-    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes)) {
-      o.turn_penalty = prm.aligned_turn_penalty;
+    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral)) {
+      o.turn_penalty = src == MeshSource::ring_spiral ? prm.aligned_ring_turn_penalty : prm.aligned_turn_penalty;
       o.resample_every = prm.aligned_resample_every;
     }
     return o;
@@ -2074,6 +2111,19 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
           cands.push_back(t);
         }
     }
+    if (try_rings) {
+      for (double rel : prm.aligned_ring_spacings) {
+        ResolutionTrial t;
+        t.source = MeshSource::ring_spiral;
+        t.edge_length = 4 * rel * r;
+        Path p;
+        if (!make_rings(t.edge_length, p)) continue;
+        EvalResult e;
+        if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+        t.U = e.U; t.O = e.O; t.cost = e.cost;
+        cands.push_back(t);
+      }
+    }
     // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
     const bool auto_budget = prm.optimise.iterations == 0;
     const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
@@ -2085,8 +2135,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
         ResolutionTrial& t = cands[c];
         Path p, o;
-        if (t.source == MeshSource::offset_passes) {
-          if (Status st = make_offsets(t.edge_length, t.offset_phase, p); !st) return st;
+        if (t.source == MeshSource::offset_passes || t.source == MeshSource::ring_spiral) {
+          if (Status st = make_path(t.source, t.edge_length, t.offset_phase, Mesh(), p); !st) return st;
         } else {
           Mesh m;
           if (Status st = make_mesh(t.source, t.edge_length, m, !t.keep_features); !st) return st;
@@ -2147,8 +2197,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.subdivide = detail::seconds_since(t);
   }
   if (!report("skeleton", 0)) return cancelled("skeleton");
-  if (source == MeshSource::offset_passes) {
-    if (Status st = make_offsets(L, phase, skeleton); !st) return st;
+  if (source == MeshSource::offset_passes || source == MeshSource::ring_spiral) {
+    if (Status st = make_path(source, L, phase, mesh, skeleton); !st) return st;
     res.skeleton_info = SkeletonInfo();
     res.skeleton_info.components = 1;
   } else if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) {

@@ -529,19 +529,30 @@ static void test_plan(void) {
   CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
   CHECK(r.mesh_source == 0);
   pp.aligned_grid = 1;
-  /* automatic L: the search tries offset passes too (they win on this saddle), unless off */
+  /* automatic L: the search tries ring spirals and offset passes too (on this saddle the
+   * rings win, then the offset passes), unless off */
   CHECK(pp.aligned_offset_passes == 1);
+  CHECK(pp.aligned_ring_spiral == 1);
+  CHECK(pp.aligned_ring_turn_penalty == 2.5e-4);
   {
     const double fixed = pp.edge_length;
     const uint64_t iters = op.iterations;
     pp.edge_length = 0;
     op.iterations = 3000;
     CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
+    CHECK(r.mesh_source == 4);
+    pp.aligned_ring_spiral = 0;
+    CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
     CHECK(r.mesh_source == 3);
     pp.aligned_offset_passes = 0;
     CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_OK);
     CHECK(r.mesh_source == 2);
     pp.aligned_offset_passes = 1;
+    pp.aligned_ring_spiral = 1;
+    pp.aligned_ring_turn_penalty = -1;
+    CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(nuc_path_last_error(again), "aligned_ring_turn_penalty") != NULL);
+    pp.aligned_ring_turn_penalty = 2.5e-4;
     pp.edge_length = fixed;
     op.iterations = iters;
   }

@@ -1343,7 +1343,93 @@ TEST_CASE("offset_passes: geodesic parallels of the chart's centre line, equally
   CHECK(offset_passes(steep, b, p).code == Code::invalid_argument);
 }
 
-TEST_CASE("plan_path: strategy aligned also tries offset passes, deterministically") {
+TEST_CASE("ring_spiral: a square spiral of parallels of the border's sides") {
+  // on a plane side j of ring k is the line at (k + 0.5) spacing from border side j
+  const SaddleSurface plane(0.0, 0.15, "plane");
+  RingSpiralParams rp;
+  rp.spacing = 0.04;
+  Path p;
+  RingSpiralInfo info;
+  REQUIRE(ring_spiral(plane, rp, p, &info).ok());
+  CHECK(p.num_segments() == 1);
+  CHECK(info.rings == 4);  // at 0.02, 0.06, 0.10, 0.14 from the border (0.18 > 0.15)
+  CHECK(info.sides >= 13);
+  CHECK(info.sides <= 16);
+  // (a side's first stretch, up to the last ring's fourth side, is nearer the side before)
+  for (const Waypoint& w : p.waypoints) {
+    const Vec3& q = w.position;
+    double off = 1;
+    for (double d : {0.15 + q.y(), 0.15 - q.x(), 0.15 - q.y(), 0.15 + q.x()}) {
+      const double m = d / 0.04 - 0.5;
+      off = std::min(off, std::abs(m - std::round(m)));
+    }
+    CHECK(off < 1e-6);
+  }
+  // straight sides, a quarter turn at each corner: T = (sides - 1) pi / 2
+  double turn = 0;
+  for (size_t i = 1; i + 1 < p.waypoints.size(); ++i) {
+    const Vec3 a = p.waypoints[i].position - p.waypoints[i - 1].position;
+    const Vec3 b = p.waypoints[i + 1].position - p.waypoints[i].position;
+    turn += std::acos(std::min(1.0, std::max(-1.0, a.normalized().dot(b.normalized()))));
+  }
+  CHECK(turn == doctest::Approx((info.sides - 1) * 1.5707963267948966).epsilon(1e-3));
+  // the rings tile the square but at each sharp corner, a square of side r less the
+  // corner's quarter disc (0.215 r^2; 14 corners: 1.3 % of the square): a gap on its outer
+  // side, twice covered on its inner side (the disc leaves and re-enters; the optimiser's
+  // corner rounding is for those)
+  EvalParams ep;
+  ep.samples = 20000;
+  EvalResult e;
+  REQUIRE(evaluate_coverage(plane, p, ep, e).ok());
+  CHECK(e.U < 0.025);
+  CHECK(e.O < 0.025);
+  // on the steep saddle the sides follow the surface, the rings as wide apart on it as the
+  // spacing says: the raw spiral covers 95 % once (the chart grid's spiral: 82 %)
+  const SaddleSurface steep(10.0, 0.15, "steep");
+  REQUIRE(ring_spiral(steep, rp, p, &info).ok());
+  CHECK(info.rings >= 4);
+  for (const Waypoint& w : p.waypoints) {
+    const SurfacePoint c = steep.closest_point(w.position);
+    CHECK((c.position - w.position).norm() < 1e-9);
+    CHECK(w.normal.dot(c.normal) > 1 - 1e-9);
+  }
+  REQUIRE(evaluate_coverage(steep, p, ep, e).ok());
+  CHECK(e.C > 0.93);
+  CHECK(e.cost < 0.06);
+  Path again;
+  REQUIRE(ring_spiral(steep, rp, again).ok());
+  CHECK(same_path(p, again));
+  // errors name the problem
+  const ParaboloidSurface wok(4.0, 0.15, "wok");
+  Status st = ring_spiral(wok, rp, p);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("trimmed") != std::string::npos);
+  CHECK(p.waypoints.empty());
+  const auto flat = flat_square(0.1);
+  st = ring_spiral(*flat, rp, p);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("chart") != std::string::npos);
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    RingSpiralParams b = rp;
+    b.spacing = bad;
+    st = ring_spiral(steep, b, p);
+    CHECK(st.code == Code::invalid_argument);
+    CHECK(st.message.find("spacing") != std::string::npos);
+  }
+  RingSpiralParams b = rp;
+  b.phase = 1;
+  CHECK(ring_spiral(steep, b, p).code == Code::invalid_argument);
+  b = rp;
+  b.lattice = 100;
+  CHECK(ring_spiral(steep, b, p).code == Code::invalid_argument);
+  b = rp;
+  b.spacing = 1.0;  // the first ring would lie 0.5 from the border of a 0.3 square
+  st = ring_spiral(plane, b, p);
+  CHECK(st.code == Code::internal);
+  CHECK(st.message.find("no ring fits") != std::string::npos);
+}
+
+TEST_CASE("plan_path: strategy aligned also tries offset passes and ring spirals, deterministically") {
   const SaddleSurface saddle(5.0, 0.07, "small saddle");
   PlanParams pp;
   pp.strategy = SkeletonStrategy::aligned;
@@ -1361,8 +1447,17 @@ TEST_CASE("plan_path: strategy aligned also tries offset passes, deterministical
       CHECK(t.optimised_cost >= 0);  // each got the short optimisation
     }
   CHECK(offsets == 2 * int(pp.aligned_offset_spacings.size()));
-  CHECK((a.source == MeshSource::offset_passes || a.source == MeshSource::chart_grid));
+  int rings = 0;
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.source == MeshSource::ring_spiral) {
+      ++rings;
+      CHECK(t.optimised_cost >= 0);
+    }
+  CHECK(rings == int(pp.aligned_ring_spacings.size()));
+  CHECK((a.source == MeshSource::offset_passes || a.source == MeshSource::chart_grid ||
+         a.source == MeshSource::ring_spiral));
   CHECK(std::string(mesh_source_name(MeshSource::offset_passes)) == "offset-passes");
+  CHECK(std::string(mesh_source_name(MeshSource::ring_spiral)) == "ring-spiral");
   // the winner is the candidate of lowest optimised Cost
   double best = std::numeric_limits<double>::infinity();
   for (const ResolutionTrial& t : a.resolution)
@@ -1377,6 +1472,7 @@ TEST_CASE("plan_path: strategy aligned also tries offset passes, deterministical
   CHECK(same_path(a.path, b.path));
   // off: the grid's candidates only
   pp.aligned_offset_spacings.clear();
+  pp.aligned_ring_spacings.clear();
   REQUIRE(plan_path(saddle, pp, b).ok());
   CHECK(b.source == MeshSource::chart_grid);
   for (const ResolutionTrial& t : b.resolution) CHECK(t.source == MeshSource::chart_grid);
@@ -1389,4 +1485,18 @@ TEST_CASE("plan_path: strategy aligned also tries offset passes, deterministical
   st = plan_path(saddle, pp, b);
   CHECK(st.code == Code::invalid_argument);
   CHECK(st.message.find("offset-passes") != std::string::npos);
+  pp.source = MeshSource::ring_spiral;
+  st = plan_path(saddle, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("ring-spiral") != std::string::npos);
+  pp.source = MeshSource::remesh;
+  pp.aligned_ring_spacings = {std::numeric_limits<double>::infinity()};
+  st = plan_path(saddle, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("aligned_ring_spacings") != std::string::npos);
+  pp.aligned_ring_spacings = {1.0};
+  pp.aligned_ring_turn_penalty = -1;
+  st = plan_path(saddle, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("aligned_ring_turn_penalty") != std::string::npos);
 }

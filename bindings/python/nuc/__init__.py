@@ -1024,7 +1024,8 @@ if _has("nuc_plan"):
                     ("aligned_turn_penalty", _dbl), ("aligned_resample_every", ctypes.c_uint64),
                     ("grid_adaptive_rows", _i32), ("fill_holes_rel", _dbl), ("fill_holes_edges", _dbl),
                     ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl),
-                    ("aligned_offset_passes", _i32), ("drop_noisy_features", _i32)]
+                    ("aligned_offset_passes", _i32), ("drop_noisy_features", _i32),
+                    ("aligned_ring_spiral", _i32), ("aligned_ring_turn_penalty", _dbl)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1061,6 +1062,9 @@ if _has("nuc_plan"):
         aligned_offset_passes (strategy "aligned" on a charted surface walks a chart grid,
         result["mesh_source"] 2, or on a full chart box, if the search finds them better,
         passes at equal distance from its centre line, result["mesh_source"] 3; 0 = the grid only),
+        aligned_ring_spiral (there also a square spiral of parallels of the border's sides,
+        result["mesh_source"] 4; 0 = none), aligned_ring_turn_penalty (its optimiser's turn
+        penalty, default 2.5e-4),
         drop_noisy_features (1: a remeshing held far finer than L by feature polylines is
         redone without them where that halves its faces, result["features_dropped"]).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""

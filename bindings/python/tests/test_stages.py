@@ -312,12 +312,18 @@ class PlanTests(unittest.TestCase):
         self.assertLess(p.result["cost"], p.result["skeleton_cost"])
         q = nuc.plan(s, edge_length=0.09, eval_samples=3000, optimise=opt, strategy="aligned", aligned_grid=0)
         self.assertEqual(q.result["mesh_source"], 0)
-        # automatic L: the search may pick offset passes (3), never with aligned_offset_passes=0
+        # automatic L: the search may pick a ring spiral (4) or offset passes (3), never
+        # when they are off
         opt = {"iterations": 3000, "samples": 2000}
         a = nuc.plan(s, eval_samples=3000, optimise=opt, strategy="aligned")
-        self.assertEqual(a.result["mesh_source"], 3)
-        b = nuc.plan(s, eval_samples=3000, optimise=opt, strategy="aligned", aligned_offset_passes=0)
+        self.assertEqual(a.result["mesh_source"], 4)
+        c = nuc.plan(s, eval_samples=3000, optimise=opt, strategy="aligned", aligned_ring_spiral=0)
+        self.assertEqual(c.result["mesh_source"], 3)
+        b = nuc.plan(s, eval_samples=3000, optimise=opt, strategy="aligned", aligned_offset_passes=0,
+                     aligned_ring_spiral=0)
         self.assertEqual(b.result["mesh_source"], 2)
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.plan(s, eval_samples=3000, optimise=opt, strategy="aligned", aligned_ring_turn_penalty=-1.0)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.plan(s, edge_length=0.09, optimise=dict(opt, turn_penalty=-1.0))
 
