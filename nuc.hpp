@@ -2151,12 +2151,12 @@ struct PlanParams {
   /// Remeshing edge length L in metres (mesh units); 0 = automatic (see ResolutionParams).
   double edge_length = 0;
   ResolutionParams resolution;
-  /// The skeleton's strategy. `paper` (the default) gives the lowest Cost after optimisation
-  /// on every benchmark surface (bench/table2). `aligned` on a charted surface walks a chart
-  /// grid (see aligned_grid) or offset passes (aligned_offset_spacings) and turns far less:
-  /// T 0.52 / 0.79 / 0.46x of `paper` on the flat / middle / steep saddle at Cost 0.43 /
-  /// 1.26 / 1.32x (N = 10k). On a mesh surface (no chart) its runs along a fixed direction
-  /// turn more than `paper`.
+  /// The skeleton's strategy. `paper` (the default) gives a low Cost after optimisation on
+  /// every benchmark surface (bench/table2). `aligned` on a charted surface walks a chart
+  /// grid (see aligned_grid), offset passes (aligned_offset_spacings) or a ring spiral
+  /// (aligned_ring_spacings) and turns far less: T 0.52 / 0.77 / 0.57x of `paper` on the
+  /// flat / middle / steep saddle at Cost 0.43 / 0.89 / 0.95x (N = 10k). On a mesh surface
+  /// (no chart) its runs along a fixed direction turn more than `paper`.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
   /// Strategy `aligned`: the mesh is chart_grid() at L (MeshSource::chart_grid, whatever
@@ -2181,9 +2181,9 @@ struct PlanParams {
   /// saddles): the search's step 2 also tries offset_passes() boustrophedons (geodesic
   /// parallels of the chart's centre line, which stay 2 r apart where the chart's rows
   /// fan out) at these spacings times 2 r, each at phase 0 and 0.5, with the same short
-  /// optimisation as the grid's candidates; the lowest Cost wins. On the flat / middle
-  /// saddle they win (N = 10k: Cost 0.009 / 0.017 at T 33 / 56, against the grid's 0.015 /
-  /// 0.024 at T 36 / 61); on the steep one the grid does. Empty: the grid only.
+  /// optimisation as the grid's candidates; the lowest Cost wins. On the flat saddle they
+  /// win (N = 10k: Cost 0.008 at T 34, against the grid's 0.015 at T 36); on the middle and
+  /// steep ones the ring spirals do (aligned_ring_spacings). Empty: none.
   std::vector<double> aligned_offset_spacings{1.0, 1.03};
   /// Strategy `aligned` on such a surface: step 2 also tries ring_spiral() square spirals
   /// (geodesic parallels of the four border sides) at these spacings times 2 r, with the

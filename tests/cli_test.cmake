@@ -114,6 +114,12 @@ file(READ ${WORK}/plan_grid/metrics.json mg)
 if(NOT mg MATCHES "\"mesh\": \"chart-grid\"")
   message(SEND_ERROR "metrics.json of an aligned plan does not name the chart grid:\n${mg}")
 endif()
+# with an automatic L the search also tries ring spirals, which win on the middle saddle
+run(0 "ring-spiral" plan saddle-middle --iterations 3000 --samples 2000 --strategy aligned -o ${WORK}/plan_rings)
+file(READ ${WORK}/plan_rings/metrics.json mr)
+if(NOT mr MATCHES "\"mesh\": \"ring-spiral\"")
+  message(SEND_ERROR "metrics.json of an aligned plan with automatic L does not name the ring spiral:\n${mr}")
+endif()
 # a 6 x 6 plate of 0.02 cells with one cell missing: a hole of perimeter 0.08 < 2 pi r
 set(obj "")
 foreach(j RANGE 6)
