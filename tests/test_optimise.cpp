@@ -1343,6 +1343,65 @@ TEST_CASE("offset_passes: geodesic parallels of the chart's centre line, equally
   CHECK(offset_passes(steep, b, p).code == Code::invalid_argument);
 }
 
+namespace {
+// A quarter of a cylinder of radius R over the chart box [0, 1] x [0, 2]: u turns by a
+// quarter around the z axis, v rises by 0.15 per unit (3-D sides R pi / 2 = 0.157 and 0.3).
+// Only the chart matters to ring_spiral(); the rest answers from the chart.
+class QuarterCylinder final : public Surface {
+ public:
+  static constexpr double R = 0.1;
+  std::string name() const override { return "quarter cylinder"; }
+  SurfacePoint closest_point(const Vec3& q) const override {
+    const double t = std::atan2(q.y(), q.x()) / (3.14159265358979323846 / 2);
+    return eval(Vec2(std::min(1.0, std::max(0.0, t)), std::min(2.0, std::max(0.0, q.z() / 0.15))));
+  }
+  void sample(size_t n, uint64_t seed, std::vector<SurfacePoint>& out) const override {
+    Rng rng(seed);
+    out.clear();
+    for (size_t i = 0; i < n; ++i) out.push_back(eval(Vec2(rng.uniform(), 2 * rng.uniform())));
+  }
+  double area() const override { return R * 3.14159265358979323846 / 2 * 0.3; }
+  Eigen::AlignedBox3d bounds() const override { return Eigen::AlignedBox3d(Vec3(0, 0, 0), Vec3(R, R, 0.3)); }
+  Status tessellate(double, Mesh&) const override { return error(Code::invalid_argument, "not needed"); }
+  bool has_chart() const override { return true; }
+  bool chart_contains(const Vec2& uv) const override { return uv.x() >= 0 && uv.x() <= 1 && uv.y() >= 0 && uv.y() <= 2; }
+  SurfacePoint eval(const Vec2& uv, Vec3* du = nullptr, Vec3* dv = nullptr) const override {
+    const double a = uv.x() * 3.14159265358979323846 / 2;
+    SurfacePoint p;
+    p.position = Vec3(R * std::cos(a), R * std::sin(a), 0.15 * uv.y());
+    p.normal = Vec3(std::cos(a), std::sin(a), 0);
+    p.uv = uv;
+    if (du) *du = Vec3(-std::sin(a), std::cos(a), 0) * (R * 3.14159265358979323846 / 2);
+    if (dv) *dv = Vec3(0, 0, 0.15);
+    return p;
+  }
+  Eigen::AlignedBox2d chart_bounds() const override { return Eigen::AlignedBox2d(Vec2(0, 0), Vec2(1, 2)); }
+};
+}  // namespace
+
+TEST_CASE("ring_spiral: a curved, oblong chart box") {
+  // the rings' sides keep their distance on the surface (arc length around the cylinder,
+  // height along it) from the border's sides: 0.02 and 0.06 (0.10 > 0.157 / 2)
+  const QuarterCylinder cyl;
+  RingSpiralParams rp;
+  rp.spacing = 0.04;
+  Path p;
+  RingSpiralInfo info;
+  REQUIRE(ring_spiral(cyl, rp, p, &info).ok());
+  CHECK(info.rings == 2);
+  CHECK(info.sides >= 6);
+  CHECK(info.sides <= 8);
+  const double quarter = QuarterCylinder::R * 3.14159265358979323846 / 2;
+  for (const Waypoint& w : p.waypoints) {
+    const Vec3& q = w.position;
+    CHECK(std::abs(std::hypot(q.x(), q.y()) - QuarterCylinder::R) < 1e-12);
+    const double arc = QuarterCylinder::R * std::atan2(q.y(), q.x());
+    double off = 1;
+    for (double d : {q.z(), quarter - arc, 0.3 - q.z(), arc}) off = std::min(off, std::abs(d - 0.02) < std::abs(d - 0.06) ? std::abs(d - 0.02) : std::abs(d - 0.06));
+    CHECK(off < 2e-4);  // chords of the lattice: a little longer than the arcs
+  }
+}
+
 TEST_CASE("ring_spiral: a square spiral of parallels of the border's sides") {
   // on a plane side j of ring k is the line at (k + 0.5) spacing from border side j
   const SaddleSurface plane(0.0, 0.15, "plane");
