@@ -528,8 +528,10 @@ struct ChartLattice {
   int G = 0;
   Vec2 lo, hi;
   std::vector<Vec3> P;
+  // clamped: lo + (hi - lo) (G - 1) / (G - 1) can round past hi, out of the chart
   Vec2 uv(double i, double j) const {
-    return Vec2(lo.x() + (hi.x() - lo.x()) * i / (G - 1), lo.y() + (hi.y() - lo.y()) * j / (G - 1));
+    return Vec2(std::min(hi.x(), lo.x() + (hi.x() - lo.x()) * i / (G - 1)),
+                std::min(hi.y(), lo.y() + (hi.y() - lo.y()) * j / (G - 1)));
   }
 };
 

@@ -1481,6 +1481,20 @@ TEST_CASE("ring_spiral: a square spiral of parallels of the border's sides") {
   b = rp;
   b.lattice = 100;
   CHECK(ring_spiral(steep, b, p).code == Code::invalid_argument);
+  // a box whose last lattice node, lo + (hi - lo) (G - 1) / (G - 1), rounds past hi (a
+  // fuzzed case that was refused as "trimmed"; offset_passes() shares the lattice)
+  {
+    const SaddleSurface wide(-11.57, 0.411, "wide");
+    RingSpiralParams w;
+    w.spacing = 0.071;
+    w.phase = 0.23;
+    w.lattice = 337;
+    CHECK(ring_spiral(wide, w, p).ok());
+    OffsetPassParams o;
+    o.spacing = 0.071;
+    o.lattice = 337;
+    CHECK(offset_passes(wide, o, p).ok());
+  }
   b = rp;
   b.spacing = 1.0;  // the first ring would lie 0.5 from the border of a 0.3 square
   st = ring_spiral(plane, b, p);
