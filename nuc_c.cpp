@@ -1201,6 +1201,7 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->drop_noisy_features = d.drop_noisy_features ? 1 : 0;
   p->aligned_ring_spiral = d.aligned_ring_spacings.empty() ? 0 : 1;
   p->aligned_ring_turn_penalty = d.aligned_ring_turn_penalty;
+  p->aligned_chart_passes = d.aligned_chart_passes ? 1 : 0;
 }
 
 
@@ -1249,6 +1250,7 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.drop_noisy_features = p.drop_noisy_features != 0;
     if (!p.aligned_ring_spiral) pp.aligned_ring_spacings.clear();
     pp.aligned_ring_turn_penalty = p.aligned_ring_turn_penalty;
+    pp.aligned_chart_passes = p.aligned_chart_passes != 0;
     if (p.optimise) {
       nuc_optimise_params op;
       if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))

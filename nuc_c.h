@@ -548,6 +548,9 @@ typedef struct nuc_plan_params {
    * parallels of the border's four sides (mesh_source 4), 1; 0 = none */
   int32_t aligned_ring_spiral;
   double aligned_ring_turn_penalty; /* the optimiser's turn penalty on those spirals, 2.5e-4 */
+  /* strategy aligned, automatic L, a mesh patch (a fitted chart): the search also tries
+   * boustrophedons along the chart's u (mesh_source 5), 1; 0 = none */
+  int32_t aligned_chart_passes;
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */
@@ -562,7 +565,7 @@ typedef struct nuc_plan_result {
   double optimise_cost_before, optimise_cost_after;
   double time_resolution, time_remesh, time_subdivide, time_skeleton, time_optimise, time_evaluate, time_total; /* s */
   uint64_t optimise_seed, eval_seed;
-  int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid, 3 offset passes, 4 a ring spiral (3, 4: no mesh walked; the mesh is a chart grid) */
+  int32_t mesh_source;  /* how the mesh was made: 0 remeshed, 1 the surface's tessellation, 2 a chart grid, 3 offset passes, 4 a ring spiral, 5 chart passes (3-5: no mesh walked; the mesh is a chart grid) */
   int32_t holes_filled; /* holes of the mesh closed before remeshing */
   uint32_t warning_flags; /* NUC_PLAN_WARNING_* bits: made, but held back by the input */
   uint64_t slivers_before, slivers_after; /* the optimiser's sliver probes counted >= 3 times */

@@ -465,6 +465,11 @@ enum class MeshSource : int {
   /// No mesh walked: the skeleton is ring_spiral() at spacing L / 2 (see
   /// PlanParams::aligned_ring_spacings); the mesh kept for pictures is chart_grid(L).
   ring_spiral = 4,
+  /// No mesh walked: the skeleton is a boustrophedon of ResolutionTrial::passes passes along
+  /// u in the fitted chart of a mesh patch (baseline_path(), BaselineKind::boustrophedon),
+  /// its waypoints then put on the surface (see PlanParams::aligned_chart_passes); the
+  /// mesh kept for pictures is chart_grid(L).
+  chart_passes = 5,
 };
 const char* mesh_source_name(MeshSource s) noexcept;
 
@@ -476,6 +481,7 @@ struct ResolutionTrial {
   double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
   double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
   double offset_phase = 0;        ///< MeshSource::offset_passes: OffsetPassParams::phase
+  int passes = 0;                 ///< MeshSource::chart_passes: the boustrophedon's passes
   /// Remeshed without features (PlanParams::drop_noisy_features); keep_features: the twin
   /// candidate remeshed with them, which step 2 tries beside each such mesh.
   bool features_dropped = false, keep_features = false;
@@ -532,6 +538,14 @@ struct PlanParams {
   /// 92 / 98 / 98 at Cost 0.018 / 0.020 / 0.017 (N = 10k) against `paper`'s 160 / 167 / 165
   /// at 0.019 / 0.024 / 0.023; at 1e-3 it is T 64 at 0.022.
   double aligned_ring_turn_penalty = 2.5e-4;
+  /// Strategy `aligned` on a mesh patch (its chart a fitted B-spline) at most 4 passes wide:
+  /// step 2 also tries boustrophedons along the chart's u with n - 1, n, n + 1 passes, n =
+  /// area / (2 r x the 3-D length of the chart's middle u line), with the same short
+  /// optimisation (and aligned_turn_penalty). Why: on a patch a few tool widths across the
+  /// chart grid has 2-4 cells, whose walk is a small loop, not a back-and-forth (frontal
+  /// bunny: the grid's trials at Cost 0.15 and 0.57; the remeshed walk won at T 25, Cost
+  /// 0.024; two passes now plan at T 17, Cost 0.009). false: none.
+  bool aligned_chart_passes = true;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -1812,6 +1826,7 @@ const char* mesh_source_name(MeshSource s) noexcept {
     case MeshSource::chart_grid: return "chart-grid";
     case MeshSource::offset_passes: return "offset-passes";
     case MeshSource::ring_spiral: return "ring-spiral";
+    case MeshSource::chart_passes: return "chart-passes";
   }
   return "unknown";
 }
@@ -1853,11 +1868,12 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
   if (!(prm.aligned_ring_turn_penalty >= 0) || !std::isfinite(prm.aligned_ring_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_ring_turn_penalty must be >= 0 and finite");
-  if (prm.source == MeshSource::offset_passes || prm.source == MeshSource::ring_spiral)
+  if (prm.source == MeshSource::offset_passes || prm.source == MeshSource::ring_spiral ||
+      prm.source == MeshSource::chart_passes)
     return error(Code::invalid_argument,
                  std::string("plan: source ") + mesh_source_name(prm.source) +
                      " is not a mesh to ask for: strategy aligned's search tries it (aligned_offset_spacings, "
-                     "aligned_ring_spacings)");
+                     "aligned_ring_spacings, aligned_chart_passes)");
   for (double sp : prm.aligned_offset_spacings)
     if (!(sp > 0) || !std::isfinite(sp))
       return error(Code::invalid_argument, "plan: aligned_offset_spacings must be finite and > 0 (got " + std::to_string(sp) + ")");
@@ -1926,7 +1942,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
-    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral) {
+    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral ||
+        src == MeshSource::chart_passes) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
                  : error(Code::invalid_argument, "plan: surface '" + surface.name() +
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
@@ -1974,6 +1991,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   // lie on the surface itself)
   const bool try_offsets = use_grid && chart == &surface && !prm.aligned_offset_spacings.empty();
   const bool try_rings = use_grid && chart == &surface && !prm.aligned_ring_spacings.empty();
+  const bool try_chart_passes = use_grid && chart == &fitted && prm.aligned_chart_passes;
   auto make_offsets = [&](double L, double phase, Path& p) -> Status {
     const auto t = std::chrono::steady_clock::now();
     OffsetPassParams opp;
@@ -1991,10 +2009,27 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.skeleton += detail::seconds_since(t);
     return st;
   };
+  // a boustrophedon of `count` passes in the fitted chart, its waypoints on the surface
+  auto make_chart_passes = [&](int count, Path& p) -> Status {
+    const auto t = std::chrono::steady_clock::now();
+    BaselineParams bp;
+    bp.tool = tool;
+    bp.count = count;
+    bp.fit_chart = false;
+    Status st = baseline_path(BaselineKind::boustrophedon, fitted, bp, p);
+    for (Waypoint& w : p.waypoints) {
+      const SurfacePoint c = surface.closest_point(w.position);
+      w.position = c.position;
+      w.normal = c.normal;
+    }
+    res.timings.skeleton += detail::seconds_since(t);
+    return st;
+  };
   // the skeleton of a search candidate or of the final source
-  auto make_path = [&](MeshSource src, double L, double phase, const Mesh& m, Path& p) -> Status {
+  auto make_path = [&](MeshSource src, double L, double phase, int passes, const Mesh& m, Path& p) -> Status {
     if (src == MeshSource::offset_passes) return make_offsets(L, phase, p);
     if (src == MeshSource::ring_spiral) return make_rings(L, p);
+    if (src == MeshSource::chart_passes) return make_chart_passes(passes, p);
     return make_skeleton(m, p, nullptr);
   };
   OptimiseParams op = prm.optimise;
@@ -2002,7 +2037,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   // the optimiser's parameters for a mesh of source `src` (the aligned grid route pays for turns)
   auto optimise_params_for = [&](MeshSource src) {
     OptimiseParams o = op;
-    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral)) {
+    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral ||
+                     src == MeshSource::chart_passes)) {
       o.turn_penalty = src == MeshSource::ring_spiral ? prm.aligned_ring_turn_penalty : prm.aligned_turn_penalty;
       o.resample_every = prm.aligned_resample_every;
     }
@@ -2011,6 +2047,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
 
   double L = prm.edge_length;
   double phase = 0;  // of MeshSource::offset_passes
+  int chart_pass_count = 0;  // of MeshSource::chart_passes
   Mesh mesh;
   Path skeleton, start;  // start: where the final optimisation begins
   size_t used_iterations = 0;
@@ -2124,6 +2161,39 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         cands.push_back(t);
       }
     }
+    if (try_chart_passes) {
+      // n passes 2 r wide over the area, n from the 3-D length of the chart's middle u line
+      const Eigen::AlignedBox2d box = fitted.chart_bounds();
+      const double vm = 0.5 * (box.min().y() + box.max().y());
+      double lu = 0;
+      Vec3 prev;
+      bool have = false;
+      for (int k = 0; k <= 256; ++k) {
+        const Vec2 uv(box.min().x() + (box.max().x() - box.min().x()) * k / 256, vm);
+        if (!fitted.chart_contains(uv)) { have = false; continue; }
+        const Vec3 q = fitted.eval(uv).position;
+        if (have) lu += (q - prev).norm();
+        prev = q;
+        have = true;
+      }
+      const double est = lu > 0 ? surface.area() / (2 * r * lu) : 1;
+      const int n0 = int(std::max(1.0, std::min(1000.0, std::round(est))));
+      // only narrow patches: on wider ones passes at equal chart spacing spread unevenly in
+      // 3-D and the grid or the remeshed walk plan better (the saddle mesh of shared/data,
+      // n = 15: trials at Cost 0.16-0.17 against the remeshed walk's 0.025)
+      for (int c = std::max(1, n0 - 1); n0 <= 4 && c <= n0 + 1; ++c) {
+        ResolutionTrial t;
+        t.source = MeshSource::chart_passes;
+        t.edge_length = 4 * r;
+        t.passes = c;
+        Path p;
+        if (!make_chart_passes(c, p)) continue;
+        EvalResult e;
+        if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+        t.U = e.U; t.O = e.O; t.cost = e.cost;
+        cands.push_back(t);
+      }
+    }
     // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
     const bool auto_budget = prm.optimise.iterations == 0;
     const size_t trial_budget = size_t(rp.trial_fraction * double(prm.optimise.iterations));
@@ -2135,8 +2205,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
         ResolutionTrial& t = cands[c];
         Path p, o;
-        if (t.source == MeshSource::offset_passes || t.source == MeshSource::ring_spiral) {
-          if (Status st = make_path(t.source, t.edge_length, t.offset_phase, Mesh(), p); !st) return st;
+        if (t.source == MeshSource::offset_passes || t.source == MeshSource::ring_spiral ||
+            t.source == MeshSource::chart_passes) {
+          if (Status st = make_path(t.source, t.edge_length, t.offset_phase, t.passes, Mesh(), p); !st) return st;
         } else {
           Mesh m;
           if (Status st = make_mesh(t.source, t.edge_length, m, !t.keep_features); !st) return st;
@@ -2163,6 +2234,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     L = cands[best].edge_length;
     source = cands[best].source;
     phase = cands[best].offset_phase;
+    chart_pass_count = cands[best].passes;
     const bool keep_features = cands[best].keep_features;
     for (const ResolutionTrial& t : cands) trials.push_back(t);
     res.resolution = trials;
@@ -2197,8 +2269,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.subdivide = detail::seconds_since(t);
   }
   if (!report("skeleton", 0)) return cancelled("skeleton");
-  if (source == MeshSource::offset_passes || source == MeshSource::ring_spiral) {
-    if (Status st = make_path(source, L, phase, mesh, skeleton); !st) return st;
+  if (source == MeshSource::offset_passes || source == MeshSource::ring_spiral || source == MeshSource::chart_passes) {
+    if (Status st = make_path(source, L, phase, chart_pass_count, mesh, skeleton); !st) return st;
     res.skeleton_info = SkeletonInfo();
     res.skeleton_info.components = 1;
   } else if (Status st = make_skeleton(mesh, skeleton, &res.skeleton_info); !st) {

@@ -553,6 +553,20 @@ static void test_plan(void) {
     CHECK(nuc_plan(s, &pp, again, &r, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
     CHECK(strstr(nuc_path_last_error(again), "aligned_ring_turn_penalty") != NULL);
     pp.aligned_ring_turn_penalty = 2.5e-4;
+    /* a mesh patch (the frontal bunny, a fitted chart): boustrophedons along its chart's u */
+    {
+      nuc_surface* bunny = NULL;
+      CHECK(nuc_surface_create(&bunny) == NUC_OK);
+      CHECK(nuc_surface_set_builtin(bunny, "bunny-front") == NUC_OK);
+      CHECK(pp.aligned_chart_passes == 1);
+      CHECK(nuc_plan(bunny, &pp, again, &r, NULL, NULL) == NUC_OK);
+      CHECK(r.mesh_source == 5);
+      pp.aligned_chart_passes = 0;
+      CHECK(nuc_plan(bunny, &pp, again, &r, NULL, NULL) == NUC_OK);
+      CHECK(r.mesh_source != 5);
+      pp.aligned_chart_passes = 1;
+      nuc_surface_destroy(bunny);
+    }
     pp.edge_length = fixed;
     op.iterations = iters;
   }

@@ -1502,6 +1502,52 @@ TEST_CASE("ring_spiral: a square spiral of parallels of the border's sides") {
   CHECK(st.message.find("no ring fits") != std::string::npos);
 }
 
+TEST_CASE("plan_path: strategy aligned on a mesh patch tries chart boustrophedons") {
+  // the frontal bunny (a mesh patch about 2 tool widths across): passes along the fitted
+  // chart's u at n - 1, n, n + 1 passes; the chart grid has 2-4 cells there
+  std::unique_ptr<Surface> bunny = make_builtin_surface("bunny-front");
+  REQUIRE(bunny);
+  PlanParams pp;
+  pp.strategy = SkeletonStrategy::aligned;
+  pp.optimise.iterations_per_waypoint = 200;
+  pp.optimise.samples = 3000;
+  pp.eval_samples = 5000;
+  PlanResult a, b;
+  REQUIRE(plan_path(*bunny, pp, a).ok());
+  std::vector<int> counts;
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.source == MeshSource::chart_passes) {
+      counts.push_back(t.passes);
+      CHECK(t.optimised_cost >= 0);
+    }
+  REQUIRE(counts.size() == 3);
+  CHECK(counts[1] == counts[0] + 1);
+  CHECK(counts[2] == counts[1] + 1);
+  CHECK(counts[0] >= 1);
+  CHECK(std::string(mesh_source_name(MeshSource::chart_passes)) == "chart-passes");
+  // the winner is the trial of lowest Cost; here the two-pass boustrophedon
+  double best = std::numeric_limits<double>::infinity();
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.optimised_cost >= 0) best = std::min(best, t.optimised_cost);
+  for (const ResolutionTrial& t : a.resolution)
+    if (t.optimised_cost == best) CHECK(t.source == a.source);
+  CHECK(a.source == MeshSource::chart_passes);
+  for (const Waypoint& w : a.skeleton.waypoints) {
+    const SurfacePoint c = bunny->closest_point(w.position);
+    CHECK((c.position - w.position).norm() < 1e-9);
+  }
+  REQUIRE(plan_path(*bunny, pp, b).ok());
+  CHECK(same_path(a.path, b.path));
+  pp.aligned_chart_passes = false;
+  REQUIRE(plan_path(*bunny, pp, b).ok());
+  CHECK(b.source != MeshSource::chart_passes);
+  for (const ResolutionTrial& t : b.resolution) CHECK(t.source != MeshSource::chart_passes);
+  pp.source = MeshSource::chart_passes;  // chosen by the search only
+  Status st = plan_path(*bunny, pp, b);
+  CHECK(st.code == Code::invalid_argument);
+  CHECK(st.message.find("chart-passes") != std::string::npos);
+}
+
 TEST_CASE("plan_path: strategy aligned also tries offset passes and ring spirals, deterministically") {
   const SaddleSurface saddle(5.0, 0.07, "small saddle");
   PlanParams pp;

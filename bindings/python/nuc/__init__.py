@@ -1025,7 +1025,8 @@ if _has("nuc_plan"):
                     ("grid_adaptive_rows", _i32), ("fill_holes_rel", _dbl), ("fill_holes_edges", _dbl),
                     ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl),
                     ("aligned_offset_passes", _i32), ("drop_noisy_features", _i32),
-                    ("aligned_ring_spiral", _i32), ("aligned_ring_turn_penalty", _dbl)]
+                    ("aligned_ring_spiral", _i32), ("aligned_ring_turn_penalty", _dbl),
+                    ("aligned_chart_passes", _i32)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1064,7 +1065,8 @@ if _has("nuc_plan"):
         passes at equal distance from its centre line, result["mesh_source"] 3; 0 = the grid only),
         aligned_ring_spiral (there also a square spiral of parallels of the border's sides,
         result["mesh_source"] 4; 0 = none), aligned_ring_turn_penalty (its optimiser's turn
-        penalty, default 2.5e-4),
+        penalty, default 2.5e-4), aligned_chart_passes (on a mesh patch, boustrophedons
+        along its fitted chart's u, result["mesh_source"] 5; 0 = none),
         drop_noisy_features (1: a remeshing held far finer than L by feature polylines is
         redone without them where that halves its faces, result["features_dropped"]).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""

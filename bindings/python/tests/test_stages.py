@@ -324,6 +324,12 @@ class PlanTests(unittest.TestCase):
         self.assertEqual(b.result["mesh_source"], 2)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.plan(s, eval_samples=3000, optimise=opt, strategy="aligned", aligned_ring_turn_penalty=-1.0)
+        # a mesh patch: boustrophedons along its fitted chart's u (5), unless off
+        bunny = nuc.Surface.builtin("bunny-front")
+        d = nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned")
+        self.assertEqual(d.result["mesh_source"], 5)
+        e = nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned", aligned_chart_passes=0)
+        self.assertNotEqual(e.result["mesh_source"], 5)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.plan(s, edge_length=0.09, optimise=dict(opt, turn_penalty=-1.0))
 
