@@ -2161,8 +2161,10 @@ struct PlanParams {
   /// every benchmark surface (bench/table2). `aligned` on a charted surface walks a chart
   /// grid (see aligned_grid), offset passes (aligned_offset_spacings) or a ring spiral
   /// (aligned_ring_spacings) and turns far less: T 0.52 / 0.77 / 0.57x of `paper` on the
-  /// flat / middle / steep saddle at Cost 0.43 / 0.89 / 0.95x (N = 10k). On a mesh surface
-  /// (no chart) its runs along a fixed direction turn more than `paper`.
+  /// flat / middle / steep saddle at Cost 0.43 / 0.89 / 0.95x (N = 10k); on a narrow mesh
+  /// patch (the frontal bunny) passes along a fitted chart (aligned_chart_passes): T 1.02x at
+  /// 0.35x. Without a chart (a closed mesh) its runs along a fixed direction turn more
+  /// than `paper`.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
   /// Strategy `aligned`: the mesh is chart_grid() at L (MeshSource::chart_grid, whatever

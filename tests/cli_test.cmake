@@ -120,6 +120,8 @@ file(READ ${WORK}/plan_rings/metrics.json mr)
 if(NOT mr MATCHES "\"mesh\": \"ring-spiral\"")
   message(SEND_ERROR "metrics.json of an aligned plan with automatic L does not name the ring spiral:\n${mr}")
 endif()
+# on a narrow mesh patch, boustrophedons along its fitted chart
+run(0 "chart-passes" plan bunny-front --iterations 3000 --samples 2000 --strategy aligned -o ${WORK}/plan_chart_passes)
 # a 6 x 6 plate of 0.02 cells with one cell missing: a hole of perimeter 0.08 < 2 pi r
 set(obj "")
 foreach(j RANGE 6)
