@@ -12899,6 +12899,14 @@ inline double seconds_since(std::chrono::steady_clock::time_point t) {
 }
 }  // namespace detail
 
+namespace detail {
+// Sources whose skeleton is laid out on the surface directly (no mesh walked; the mesh
+// kept for pictures is a chart grid).
+inline bool lays_out_path(MeshSource s) {
+  return s == MeshSource::offset_passes || s == MeshSource::ring_spiral || s == MeshSource::chart_passes;
+}
+}  // namespace detail
+
 const char* mesh_source_name(MeshSource s) noexcept {
   switch (s) {
     case MeshSource::remesh: return "remesh";
@@ -12948,8 +12956,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
   if (!(prm.aligned_ring_turn_penalty >= 0) || !std::isfinite(prm.aligned_ring_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_ring_turn_penalty must be >= 0 and finite");
-  if (prm.source == MeshSource::offset_passes || prm.source == MeshSource::ring_spiral ||
-      prm.source == MeshSource::chart_passes)
+  if (detail::lays_out_path(prm.source))
     return error(Code::invalid_argument,
                  std::string("plan: source ") + mesh_source_name(prm.source) +
                      " is not a mesh to ask for: strategy aligned's search tries it (aligned_offset_spacings, "
@@ -13022,8 +13029,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     if (prm.corner_scale_rel > 0) rm.corner_scale = prm.corner_scale_rel * L;
     remesh_report = RemeshReport();
     grid = ChartGrid();
-    if (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral ||
-        src == MeshSource::chart_passes) {
+    if (src == MeshSource::chart_grid || detail::lays_out_path(src)) {
       st = chart ? chart_grid(*chart, L, m, &grid, prm.grid_adaptive_rows)
                  : error(Code::invalid_argument, "plan: surface '" + surface.name() +
                                                      "' has no (u, v) chart for a chart grid, and no B-spline could be "
@@ -13117,8 +13123,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   // the optimiser's parameters for a mesh of source `src` (the aligned grid route pays for turns)
   auto optimise_params_for = [&](MeshSource src) {
     OptimiseParams o = op;
-    if (use_grid && (src == MeshSource::chart_grid || src == MeshSource::offset_passes || src == MeshSource::ring_spiral ||
-                     src == MeshSource::chart_passes)) {
+    if (use_grid && (src == MeshSource::chart_grid || detail::lays_out_path(src))) {
       o.turn_penalty = src == MeshSource::ring_spiral ? prm.aligned_ring_turn_penalty : prm.aligned_turn_penalty;
       o.resample_every = prm.aligned_resample_every;
     }
@@ -13212,20 +13217,25 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         rel *= rp.rel_step;
       }
     }
+    // a laid-out candidate (offset passes, ring spiral, chart passes) joins step 2 with
+    // its raw figures; one its layout refuses (e.g. a chart it cannot use) is left out
+    auto add_laid_out = [&](ResolutionTrial t) -> Status {
+      Path p;
+      if (!make_path(t.source, t.edge_length, t.offset_phase, t.passes, Mesh(), p)) return Status::Ok();
+      EvalResult e;
+      if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
+      t.U = e.U; t.O = e.O; t.cost = e.cost;
+      cands.push_back(t);
+      return Status::Ok();
+    };
     if (try_offsets) {
-      // offset-pass candidates (a chart the offsets cannot use, e.g. a trimmed one: none)
       for (double rel : prm.aligned_offset_spacings)
         for (double ph : {0.0, 0.5}) {
           ResolutionTrial t;
           t.source = MeshSource::offset_passes;
           t.edge_length = 4 * rel * r;
           t.offset_phase = ph;
-          Path p;
-          if (!make_offsets(t.edge_length, ph, p)) continue;
-          EvalResult e;
-          if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
-          t.U = e.U; t.O = e.O; t.cost = e.cost;
-          cands.push_back(t);
+          if (Status st = add_laid_out(t); !st) return st;
         }
     }
     if (try_rings) {
@@ -13233,12 +13243,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         ResolutionTrial t;
         t.source = MeshSource::ring_spiral;
         t.edge_length = 4 * rel * r;
-        Path p;
-        if (!make_rings(t.edge_length, p)) continue;
-        EvalResult e;
-        if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
-        t.U = e.U; t.O = e.O; t.cost = e.cost;
-        cands.push_back(t);
+        if (Status st = add_laid_out(t); !st) return st;
       }
     }
     if (try_chart_passes) {
@@ -13266,12 +13271,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         t.source = MeshSource::chart_passes;
         t.edge_length = 4 * r;
         t.passes = c;
-        Path p;
-        if (!make_chart_passes(c, p)) continue;
-        EvalResult e;
-        if (Status st = evaluate_coverage(surface, p, ep, e); !st) return st;
-        t.U = e.U; t.O = e.O; t.cost = e.cost;
-        cands.push_back(t);
+        if (Status st = add_laid_out(t); !st) return st;
       }
     }
     // a trial gets trial_fraction of the budget (of the per-waypoint rate when automatic)
@@ -13285,8 +13285,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
         ResolutionTrial& t = cands[c];
         Path p, o;
-        if (t.source == MeshSource::offset_passes || t.source == MeshSource::ring_spiral ||
-            t.source == MeshSource::chart_passes) {
+        if (detail::lays_out_path(t.source)) {
           if (Status st = make_path(t.source, t.edge_length, t.offset_phase, t.passes, Mesh(), p); !st) return st;
         } else {
           Mesh m;
@@ -13349,7 +13348,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     res.timings.subdivide = detail::seconds_since(t);
   }
   if (!report("skeleton", 0)) return cancelled("skeleton");
-  if (source == MeshSource::offset_passes || source == MeshSource::ring_spiral || source == MeshSource::chart_passes) {
+  if (detail::lays_out_path(source)) {
     if (Status st = make_path(source, L, phase, chart_pass_count, mesh, skeleton); !st) return st;
     res.skeleton_info = SkeletonInfo();
     res.skeleton_info.components = 1;
