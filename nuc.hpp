@@ -2208,11 +2208,17 @@ struct PlanParams {
   /// Strategy `aligned` on a mesh patch (its chart a fitted B-spline) at most 4 passes wide:
   /// step 2 also tries boustrophedons along the chart's u with n - 1, n, n + 1 passes, n =
   /// area / (2 r x the 3-D length of the chart's middle u line), with the same short
-  /// optimisation (and aligned_turn_penalty). Why: on a patch a few tool widths across the
-  /// chart grid has 2-4 cells, whose walk is a small loop, not a back-and-forth (frontal
-  /// bunny: the grid's trials at Cost 0.15 and 0.57; the remeshed walk won at T 25, Cost
-  /// 0.024; two passes now plan at T 17, Cost 0.009). false: none.
+  /// optimisation (and aligned_chart_pass_turn_penalty). Why: on a patch a few tool widths
+  /// across the chart grid has 2-4 cells, whose walk is a small loop, not a back-and-forth
+  /// (frontal bunny: the grid's trials at Cost 0.15 and 0.57; the remeshed walk won at T 25,
+  /// Cost 0.024; two passes plan at T 10, Cost 0.014). false: none.
   bool aligned_chart_passes = true;
+  /// The optimiser's turn penalty on those chart passes (Cost per radian). Higher than
+  /// aligned_turn_penalty: a patch a few passes wide has a short path, where a pass that
+  /// bends to reach a lobe of the patch adds radians that the few samples it gains do not
+  /// repay (frontal bunny, seed 1: 1e-3 gives T 13.0 at Cost 0.011, 3e-3 T 10.1 at 0.014;
+  /// `paper` plans T 17 at 0.027).
+  double aligned_chart_pass_turn_penalty = 3e-3;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -12871,13 +12877,27 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   std::vector<Vec3> check;
   if ((prm.round_corners > 0 || prm.sliver_rounds > 0) && result) draw(2 * n_samples, detail::mix_seed(prm.seed, 999), check);
   if (prm.round_corners > 0 && result) {
-    // kept only if the objective does not get worse
+    // kept only if the objective does not get worse: the coverage term, plus with a turn
+    // penalty its price of the change in T, so a rounding that
+    // smooths a wiggly polyline is kept at the exchange rate the moves were kept at
     Path rounded = round_corners(surface, out, prm.round_corners);
     IncrementalCoverage before, rc;
     before.init(out, tool, check, h);
     rc.init(rounded, tool, check, h);
     if (prm.over_penalty > 0) before.set_over_penalty(prm.over_penalty), rc.set_over_penalty(prm.over_penalty);
-    if (rc.dev() <= before.dev()) {
+    bool keep = rc.dev() <= before.dev();
+    if (prm.turn_penalty > 0) {
+      // T as the metric counts it (resample_path(): poses projected on the surface), not
+      // the model's chord poses: on a mesh surface the projected poses bend at facet
+      // edges where a coarse polyline's chords do not, and T counts that
+      double t_before = 0, t_rounded = 0;
+      DensePoses d;
+      if (resample_path(surface, out, tool, ResampleParams(), d)) t_before = turning_angle(d);
+      if (resample_path(surface, rounded, tool, ResampleParams(), d)) t_rounded = turning_angle(d);
+      const double dcost = double(rc.dev() - before.dev()) / double(std::max<size_t>(1, check.size()));
+      keep = dcost + prm.turn_penalty * (t_rounded - t_before) <= 0;
+    }
+    if (keep) {
       out = std::move(rounded);
       rep.rounded = true;
       rep.cost_after = rc.cost();
@@ -12956,6 +12976,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
   if (!(prm.aligned_ring_turn_penalty >= 0) || !std::isfinite(prm.aligned_ring_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_ring_turn_penalty must be >= 0 and finite");
+  if (!(prm.aligned_chart_pass_turn_penalty >= 0) || !std::isfinite(prm.aligned_chart_pass_turn_penalty))
+    return error(Code::invalid_argument, "plan: aligned_chart_pass_turn_penalty must be >= 0 and finite");
   if (detail::lays_out_path(prm.source))
     return error(Code::invalid_argument,
                  std::string("plan: source ") + mesh_source_name(prm.source) +
@@ -13124,7 +13146,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
   auto optimise_params_for = [&](MeshSource src) {
     OptimiseParams o = op;
     if (use_grid && (src == MeshSource::chart_grid || detail::lays_out_path(src))) {
-      o.turn_penalty = src == MeshSource::ring_spiral ? prm.aligned_ring_turn_penalty : prm.aligned_turn_penalty;
+      o.turn_penalty = src == MeshSource::ring_spiral    ? prm.aligned_ring_turn_penalty
+                       : src == MeshSource::chart_passes ? prm.aligned_chart_pass_turn_penalty
+                                                         : prm.aligned_turn_penalty;
       o.resample_every = prm.aligned_resample_every;
     }
     return o;

@@ -551,6 +551,7 @@ typedef struct nuc_plan_params {
   /* strategy aligned, automatic L, a mesh patch (a fitted chart): the search also tries
    * boustrophedons along the chart's u (mesh_source 5), 1; 0 = none */
   int32_t aligned_chart_passes;
+  double aligned_chart_pass_turn_penalty; /* the optimiser's turn penalty on those passes, 3e-3 */
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */

@@ -565,6 +565,11 @@ static void test_plan(void) {
       CHECK(nuc_plan(bunny, &pp, again, &r, NULL, NULL) == NUC_OK);
       CHECK(r.mesh_source != 5);
       pp.aligned_chart_passes = 1;
+      CHECK(pp.aligned_chart_pass_turn_penalty == 3e-3);
+      pp.aligned_chart_pass_turn_penalty = -1;
+      CHECK(nuc_plan(bunny, &pp, again, &r, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+      CHECK(strstr(nuc_path_last_error(again), "aligned_chart_pass_turn_penalty") != NULL);
+      pp.aligned_chart_pass_turn_penalty = 3e-3;
       nuc_surface_destroy(bunny);
     }
     pp.edge_length = fixed;

@@ -364,6 +364,43 @@ TEST_CASE("optimise_path: a path crowded on itself is not checked at any price")
   CHECK(evaluate_coverage(*s, a, ep, e).ok());  // a valid path all the same
 }
 
+TEST_CASE("optimise_path: with a turn penalty, the corner rounding is judged by Cost + penalty x T") {
+  // On a mesh surface T of a coarse polyline and of its rounding differ by radians (the
+  // metric's poses are projected on the facets); at a penalty of 10 Cost per radian the
+  // T term decides, so the rounding is kept exactly when it lowers the metric's T.
+  const auto s = make_builtin_surface("bunny-front");
+  REQUIRE(s);
+  const Tool tool;
+  BaselineParams bp;
+  bp.count = 2;
+  Path p;
+  REQUIRE(baseline_path(BaselineKind::boustrophedon, *s, bp, p).ok());
+  EvalParams ep;
+  ep.samples = 2000;
+  for (uint64_t seed : {6u, 7u}) {
+    CAPTURE(seed);
+    OptimiseParams op = small_budget(4000);
+    op.turn_penalty = 10;
+    op.sliver_rounds = 0;
+    op.seed = seed;
+    op.round_corners = 0;
+    Path poly, out;
+    REQUIRE(optimise_path(*s, p, tool, op, poly).ok());
+    op.round_corners = 2;
+    OptimiseReport rep;
+    REQUIRE(optimise_path(*s, p, tool, op, out, &rep).ok());
+    const Path rounded = round_corners(*s, poly, 2);
+    EvalResult e_poly, e_round;
+    REQUIRE(evaluate_coverage(*s, poly, ep, e_poly).ok());
+    REQUIRE(evaluate_coverage(*s, rounded, ep, e_round).ok());
+    CAPTURE(e_poly.turning);
+    CAPTURE(e_round.turning);
+    REQUIRE(std::abs(e_round.turning - e_poly.turning) > 0.2);  // decisive either way
+    CHECK(rep.rounded == (e_round.turning < e_poly.turning));
+    CHECK(out.size() == (rep.rounded ? rounded.size() : poly.size()));
+  }
+}
+
 TEST_CASE("round_corners: points on the surface, ends kept, corners spread") {
   auto s = make_builtin_surface("saddle-middle");
   // a zig-zag segment and a two-waypoint segment
@@ -1538,6 +1575,23 @@ TEST_CASE("plan_path: strategy aligned on a mesh patch tries chart boustrophedon
   }
   REQUIRE(plan_path(*bunny, pp, b).ok());
   CHECK(same_path(a.path, b.path));
+  // their optimiser pays aligned_chart_pass_turn_penalty, not aligned_turn_penalty: with
+  // the latter changed and the chart passes still winning, the path is the same
+  {
+    PlanParams q = pp;
+    q.aligned_turn_penalty = 0.5 * pp.aligned_turn_penalty;
+    PlanResult c;
+    REQUIRE(plan_path(*bunny, q, c).ok());
+    if (c.source == MeshSource::chart_passes) CHECK(same_path(a.path, c.path));
+    q = pp;
+    q.aligned_chart_pass_turn_penalty = 0;
+    REQUIRE(plan_path(*bunny, q, c).ok());
+    CHECK_FALSE(same_path(a.path, c.path));
+    q.aligned_chart_pass_turn_penalty = -1;
+    const Status bad = plan_path(*bunny, q, c);
+    CHECK(bad.code == Code::invalid_argument);
+    CHECK(bad.message.find("aligned_chart_pass_turn_penalty") != std::string::npos);
+  }
   pp.aligned_chart_passes = false;
   REQUIRE(plan_path(*bunny, pp, b).ok());
   CHECK(b.source != MeshSource::chart_passes);

@@ -328,6 +328,8 @@ class PlanTests(unittest.TestCase):
         bunny = nuc.Surface.builtin("bunny-front")
         d = nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned")
         self.assertEqual(d.result["mesh_source"], 5)
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned", aligned_chart_pass_turn_penalty=-1.0)
         e = nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned", aligned_chart_passes=0)
         self.assertNotEqual(e.result["mesh_source"], 5)
         with self.assertRaises(nuc.InvalidArgument):
