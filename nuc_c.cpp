@@ -1203,6 +1203,7 @@ void nuc_plan_params_default(nuc_plan_params* p) {
   p->aligned_ring_turn_penalty = d.aligned_ring_turn_penalty;
   p->aligned_chart_passes = d.aligned_chart_passes ? 1 : 0;
   p->aligned_chart_pass_turn_penalty = d.aligned_chart_pass_turn_penalty;
+  p->aligned_trial_cost_tolerance = d.aligned_trial_cost_tolerance;
 }
 
 
@@ -1253,6 +1254,7 @@ nuc_status nuc_plan(const nuc_surface* s, const nuc_plan_params* params, nuc_pat
     pp.aligned_ring_turn_penalty = p.aligned_ring_turn_penalty;
     pp.aligned_chart_passes = p.aligned_chart_passes != 0;
     pp.aligned_chart_pass_turn_penalty = p.aligned_chart_pass_turn_penalty;
+    pp.aligned_trial_cost_tolerance = p.aligned_trial_cost_tolerance;
     if (p.optimise) {
       nuc_optimise_params op;
       if (!read_params(p.optimise, op, nuc_optimise_params_default, out->last_error, "nuc_optimise_params"))

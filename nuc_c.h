@@ -552,6 +552,9 @@ typedef struct nuc_plan_params {
    * boustrophedons along the chart's u (mesh_source 5), 1; 0 = none */
   int32_t aligned_chart_passes;
   double aligned_chart_pass_turn_penalty; /* the optimiser's turn penalty on those passes, 3e-3 */
+  /* strategy aligned, automatic L: trials within this fraction of the lowest trial Cost
+   * are ranked by T (the lowest wins), 0.1; 0 = the lowest Cost alone */
+  double aligned_trial_cost_tolerance;
 } nuc_plan_params;
 typedef struct nuc_plan_result {
   uint32_t struct_size; /* set by the caller (sizeof) */

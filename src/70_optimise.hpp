@@ -480,6 +480,7 @@ struct ResolutionTrial {
   Index faces = 0;          ///< of the mesh at L
   double U = 0, O = 0, cost = 0;  ///< the skeleton's (step 1, search samples)
   double optimised_cost = -1;     ///< after the short optimisation (step 2; -1 = none)
+  double optimised_turning = -1;  ///< T of that short optimisation's path (rad; -1 = none)
   double offset_phase = 0;        ///< MeshSource::offset_passes: OffsetPassParams::phase
   int passes = 0;                 ///< MeshSource::chart_passes: the boustrophedon's passes
   /// Remeshed without features (PlanParams::drop_noisy_features); keep_features: the twin
@@ -554,6 +555,14 @@ struct PlanParams {
   /// repay (frontal bunny, seed 1: 1e-3 gives T 13.0 at Cost 0.011, 3e-3 T 10.1 at 0.014;
   /// `paper` plans T 17 at 0.027).
   double aligned_chart_pass_turn_penalty = 3e-3;
+  /// Strategy `aligned`, automatic L: the trials whose Cost is within this fraction of the
+  /// lowest one are ranked by their T instead (the lowest T wins). Why: the trials' Costs
+  /// come from short optimisations on a few thousand samples, so differences of a few per
+  /// cent are noise, and the strategy is there to turn less. On the frontal bunny (seed 2)
+  /// the remeshed walk (T 24) and two chart passes (T 10) trialled at the same Cost,
+  /// 0.0135, and the remeshed walk won by its place in the list; on the benchmark saddles
+  /// no other trial lies within 10 % of the winner's. 0 = the lowest Cost alone.
+  double aligned_trial_cost_tolerance = 0.1;
   OptimiseParams optimise;        ///< its seed is replaced by one derived from `seed`
   /// Seeds everything random in the pipeline: the optimiser's samples and moves, the
   /// resolution search's samples and the final evaluation's samples, each through its own
@@ -1898,6 +1907,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     return error(Code::invalid_argument, "plan: aligned_turn_penalty must be >= 0 and finite");
   if (!(prm.aligned_ring_turn_penalty >= 0) || !std::isfinite(prm.aligned_ring_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_ring_turn_penalty must be >= 0 and finite");
+  if (!(prm.aligned_trial_cost_tolerance >= 0) || !std::isfinite(prm.aligned_trial_cost_tolerance))
+    return error(Code::invalid_argument, "plan: aligned_trial_cost_tolerance must be >= 0 and finite");
   if (!(prm.aligned_chart_pass_turn_penalty >= 0) || !std::isfinite(prm.aligned_chart_pass_turn_penalty))
     return error(Code::invalid_argument, "plan: aligned_chart_pass_turn_penalty must be >= 0 and finite");
   if (detail::lays_out_path(prm.source))
@@ -2226,6 +2237,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
     const bool run_trials = auto_budget ? rp.trial_fraction * prm.optimise.iterations_per_waypoint >= 1 : trial_budget > 0;
     double best_cost = std::numeric_limits<double>::infinity();
     size_t best = 0;
+    std::vector<Path> trial_paths;
+    std::vector<size_t> trial_proposals;
     if (cands.size() > 1 && run_trials) {
       for (size_t c = 0; c < cands.size(); ++c) {
         if (!report("resolution", 0.5 + 0.5 * double(c) / double(cands.size()))) return cancelled("resolution");
@@ -2248,13 +2261,29 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         OptimiseReport orep;
         if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
         t.optimised_cost = orep.cost_after;
+        {
+          DensePoses d;
+          if (resample_path(surface, o, tool, ResampleParams(), d)) t.optimised_turning = turning_angle(d);
+        }
         if (orep.cost_after < best_cost) {
-          used_iterations = orep.proposals;  // of the winner, whose path continues
           best_cost = orep.cost_after;
           best = c;
-          start = std::move(o);
         }
+        trial_paths.push_back(std::move(o));
+        trial_proposals.push_back(orep.proposals);
       }
+      // strategy aligned: among the trials within aligned_trial_cost_tolerance of the
+      // lowest Cost, the one that turns least (a tie within the trials' sampling noise is
+      // decided by T, which the strategy is for; the lowest Cost wins otherwise)
+      if (use_grid) {
+        const double limit = best_cost * (1 + prm.aligned_trial_cost_tolerance);
+        for (size_t c = 0; c < cands.size(); ++c)
+          if (cands[c].optimised_cost <= limit && cands[c].optimised_turning >= 0 &&
+              cands[c].optimised_turning < cands[best].optimised_turning)
+            best = c;
+      }
+      used_iterations = trial_proposals[best];  // of the winner, whose path continues
+      start = std::move(trial_paths[best]);
     }
     L = cands[best].edge_length;
     source = cands[best].source;

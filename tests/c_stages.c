@@ -570,6 +570,11 @@ static void test_plan(void) {
       CHECK(nuc_plan(bunny, &pp, again, &r, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
       CHECK(strstr(nuc_path_last_error(again), "aligned_chart_pass_turn_penalty") != NULL);
       pp.aligned_chart_pass_turn_penalty = 3e-3;
+      CHECK(pp.aligned_trial_cost_tolerance == 0.1);
+      pp.aligned_trial_cost_tolerance = -1;
+      CHECK(nuc_plan(bunny, &pp, again, &r, NULL, NULL) == NUC_ERROR_INVALID_ARGUMENT);
+      CHECK(strstr(nuc_path_last_error(again), "aligned_trial_cost_tolerance") != NULL);
+      pp.aligned_trial_cost_tolerance = 0.1;
       nuc_surface_destroy(bunny);
     }
     pp.edge_length = fixed;

@@ -73,6 +73,20 @@ OptimiseParams small_budget(size_t iterations) {
   return op;
 }
 
+// The trial strategy `aligned` should pick: the lowest T among the trials whose Cost is
+// within `tolerance` of the lowest (the lowest Cost itself when tolerance is 0).
+const ResolutionTrial* aligned_winner(const PlanResult& r, double tolerance) {
+  const ResolutionTrial* best = nullptr;
+  for (const ResolutionTrial& t : r.resolution)
+    if (t.optimised_cost >= 0 && (!best || t.optimised_cost < best->optimised_cost)) best = &t;
+  if (!best) return nullptr;
+  const double limit = best->optimised_cost * (1 + tolerance);
+  const ResolutionTrial* pick = best;
+  for (const ResolutionTrial& t : r.resolution)
+    if (t.optimised_cost >= 0 && t.optimised_cost <= limit && t.optimised_turning < pick->optimised_turning) pick = &t;
+  return pick;
+}
+
 }  // namespace
 
 TEST_SUITE("optimise") {
@@ -1562,12 +1576,14 @@ TEST_CASE("plan_path: strategy aligned on a mesh patch tries chart boustrophedon
   CHECK(counts[2] == counts[1] + 1);
   CHECK(counts[0] >= 1);
   CHECK(std::string(mesh_source_name(MeshSource::chart_passes)) == "chart-passes");
-  // the winner is the trial of lowest Cost; here the two-pass boustrophedon
-  double best = std::numeric_limits<double>::infinity();
+  // the winner: the lowest T among the trials within 10 % of the lowest Cost; here the
+  // two-pass boustrophedon
+  const ResolutionTrial* w = aligned_winner(a, pp.aligned_trial_cost_tolerance);
+  REQUIRE(w);
+  CHECK(w->source == a.source);
+  CHECK(w->passes == 2);
   for (const ResolutionTrial& t : a.resolution)
-    if (t.optimised_cost >= 0) best = std::min(best, t.optimised_cost);
-  for (const ResolutionTrial& t : a.resolution)
-    if (t.optimised_cost == best) CHECK(t.source == a.source);
+    if (t.optimised_cost >= 0) CHECK(t.optimised_turning > 0);
   CHECK(a.source == MeshSource::chart_passes);
   for (const Waypoint& w : a.skeleton.waypoints) {
     const SurfacePoint c = bunny->closest_point(w.position);
@@ -1631,15 +1647,32 @@ TEST_CASE("plan_path: strategy aligned also tries offset passes and ring spirals
          a.source == MeshSource::ring_spiral));
   CHECK(std::string(mesh_source_name(MeshSource::offset_passes)) == "offset-passes");
   CHECK(std::string(mesh_source_name(MeshSource::ring_spiral)) == "ring-spiral");
-  // the winner is the candidate of lowest optimised Cost
-  double best = std::numeric_limits<double>::infinity();
-  for (const ResolutionTrial& t : a.resolution)
-    if (t.optimised_cost >= 0) best = std::min(best, t.optimised_cost);
-  for (const ResolutionTrial& t : a.resolution)
-    if (t.optimised_cost == best) {
-      CHECK(t.source == a.source);
-      CHECK(t.edge_length == a.edge_length);
+  // the winner: the lowest T among the candidates within 10 % of the lowest optimised
+  // Cost, and with no tolerance the lowest Cost
+  for (double tol : {pp.aligned_trial_cost_tolerance, 0.0, 10.0}) {
+    CAPTURE(tol);
+    PlanParams q = pp;
+    q.aligned_trial_cost_tolerance = tol;
+    PlanResult c;
+    REQUIRE(plan_path(saddle, q, c).ok());
+    const ResolutionTrial* w = aligned_winner(c, tol);
+    REQUIRE(w);
+    CHECK(w->source == c.source);
+    CHECK(w->edge_length == c.edge_length);
+    if (tol == pp.aligned_trial_cost_tolerance) CHECK(same_path(a.path, c.path));
+    if (tol == 10.0) {  // every trial within: the lowest T of all
+      for (const ResolutionTrial& t : c.resolution)
+        if (t.optimised_cost >= 0) CHECK(t.optimised_turning >= w->optimised_turning);
     }
+  }
+  {
+    PlanParams q = pp;
+    q.aligned_trial_cost_tolerance = -0.1;
+    PlanResult c;
+    const Status bad = plan_path(saddle, q, c);
+    CHECK(bad.code == Code::invalid_argument);
+    CHECK(bad.message.find("aligned_trial_cost_tolerance") != std::string::npos);
+  }
   CHECK(a.mesh.num_faces() > 0);  // a chart grid for pictures, also for offset passes
   REQUIRE(plan_path(saddle, pp, b).ok());
   CHECK(same_path(a.path, b.path));

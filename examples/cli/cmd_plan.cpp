@@ -274,6 +274,7 @@ int cmd_plan(const Args& args) {
            num(r.edge_length) + ", \"faces\": " + std::to_string(r.faces) +
            ", \"U\": " + num(r.U) + ", \"O\": " + num(r.O) + ", \"Cost\": " + num(r.cost) +
            (r.optimised_cost >= 0 ? ", \"optimised_cost\": " + num(r.optimised_cost) : std::string()) +
+           (r.optimised_turning >= 0 ? ", \"optimised_T\": " + num(r.optimised_turning) : std::string()) +
            (r.features_dropped ? ", \"features_dropped\": true" : "") + (r.keep_features ? ", \"keep_features\": true" : "") + "}";
     }
     j += "]}\n";

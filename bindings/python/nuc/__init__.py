@@ -1026,7 +1026,8 @@ if _has("nuc_plan"):
                     ("corner_scale_rel", _dbl), ("warn_covered_once_below", _dbl),
                     ("aligned_offset_passes", _i32), ("drop_noisy_features", _i32),
                     ("aligned_ring_spiral", _i32), ("aligned_ring_turn_penalty", _dbl),
-                    ("aligned_chart_passes", _i32), ("aligned_chart_pass_turn_penalty", _dbl)]
+                    ("aligned_chart_passes", _i32), ("aligned_chart_pass_turn_penalty", _dbl),
+                    ("aligned_trial_cost_tolerance", _dbl)]
 
     class _PlanResult(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("edge_length", _dbl), ("uncovered", _dbl), ("covered_once", _dbl),
@@ -1068,6 +1069,8 @@ if _has("nuc_plan"):
         penalty, default 2.5e-4), aligned_chart_passes (on a mesh patch, boustrophedons
         along its fitted chart's u, result["mesh_source"] 5; 0 = none),
         aligned_chart_pass_turn_penalty (their optimiser's turn penalty, default 3e-3),
+        aligned_trial_cost_tolerance (trials within this fraction of the lowest trial Cost
+        are ranked by T, default 0.1),
         drop_noisy_features (1: a remeshing held far finer than L by feature polylines is
         redone without them where that halves its faces, result["features_dropped"]).
         progress(stage, fraction) returning True cancels (raises Cancelled)."""

@@ -330,6 +330,8 @@ class PlanTests(unittest.TestCase):
         self.assertEqual(d.result["mesh_source"], 5)
         with self.assertRaises(nuc.InvalidArgument):
             nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned", aligned_chart_pass_turn_penalty=-1.0)
+        with self.assertRaises(nuc.InvalidArgument):
+            nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned", aligned_trial_cost_tolerance=-1.0)
         e = nuc.plan(bunny, eval_samples=3000, optimise=opt, strategy="aligned", aligned_chart_passes=0)
         self.assertNotEqual(e.result["mesh_source"], 5)
         with self.assertRaises(nuc.InvalidArgument):
