@@ -2163,8 +2163,8 @@ struct PlanParams {
   /// grid (see aligned_grid), offset passes (aligned_offset_spacings) or a ring spiral
   /// (aligned_ring_spacings) and turns far less: T 0.52 / 0.77 / 0.57x of `paper` on the
   /// flat / middle / steep saddle at Cost 0.43 / 0.89 / 0.95x (N = 10k); on a narrow mesh
-  /// patch (the frontal bunny) passes along a fitted chart (aligned_chart_passes): T 1.02x at
-  /// 0.35x. Without a chart (a closed mesh) its runs along a fixed direction turn more
+  /// patch (the frontal bunny) passes along a fitted chart (aligned_chart_passes): T 0.60x at
+  /// 0.52x. Without a chart (a closed mesh) its runs along a fixed direction turn more
   /// than `paper`.
   SkeletonStrategy strategy = SkeletonStrategy::paper;
   Vec3 direction = Vec3::Zero();  ///< for strategy aligned (SkeletonParams::direction)
