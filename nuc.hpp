@@ -12561,6 +12561,15 @@ inline Status clear_slivers(const Surface& surface, Path& path, const Tool& tool
 }
 }  // namespace detail
 
+namespace detail {
+// T of a path as the metric counts it (resample_path() with its defaults: poses projected on
+// the surface); -1 where the path cannot be resampled.
+inline double metric_turning(const Surface& surface, const Path& path, const Tool& tool) {
+  DensePoses d;
+  return resample_path(surface, path, tool, ResampleParams(), d) ? turning_angle(d) : -1.0;
+}
+}  // namespace detail
+
 Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, const OptimiseParams& prm, Path& out,
                      OptimiseReport* report) {
   auto t_start = std::chrono::steady_clock::now();
@@ -12887,8 +12896,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   if ((prm.round_corners > 0 || prm.sliver_rounds > 0) && result) draw(2 * n_samples, detail::mix_seed(prm.seed, 999), check);
   if (prm.round_corners > 0 && result) {
     // kept only if the objective does not get worse: the coverage term, plus with a turn
-    // penalty its price of the change in T, so a rounding that
-    // smooths a wiggly polyline is kept at the exchange rate the moves were kept at
+    // penalty its price of the change in T, so a rounding that smooths a wiggly polyline
+    // is kept at the exchange rate the moves were kept at
     Path rounded = round_corners(surface, out, prm.round_corners);
     IncrementalCoverage before, rc;
     before.init(out, tool, check, h);
@@ -12899,12 +12908,10 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
       // T as the metric counts it (resample_path(): poses projected on the surface), not
       // the model's chord poses: on a mesh surface the projected poses bend at facet
       // edges where a coarse polyline's chords do not, and T counts that
-      double t_before = 0, t_rounded = 0;
-      DensePoses d;
-      if (resample_path(surface, out, tool, ResampleParams(), d)) t_before = turning_angle(d);
-      if (resample_path(surface, rounded, tool, ResampleParams(), d)) t_rounded = turning_angle(d);
+      const double t_before = detail::metric_turning(surface, out, tool);
+      const double t_rounded = detail::metric_turning(surface, rounded, tool);
       const double dcost = double(rc.dev() - before.dev()) / double(std::max<size_t>(1, check.size()));
-      keep = dcost + prm.turn_penalty * (t_rounded - t_before) <= 0;
+      if (t_before >= 0 && t_rounded >= 0) keep = dcost + prm.turn_penalty * (t_rounded - t_before) <= 0;
     }
     if (keep) {
       out = std::move(rounded);
@@ -13339,10 +13346,7 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         OptimiseReport orep;
         if (Status st = optimise_path(surface, p, tool, top, o, &orep); !st) return st;
         t.optimised_cost = orep.cost_after;
-        {
-          DensePoses d;
-          if (resample_path(surface, o, tool, ResampleParams(), d)) t.optimised_turning = turning_angle(d);
-        }
+        t.optimised_turning = detail::metric_turning(surface, o, tool);
         if (orep.cost_after < best_cost) {
           best_cost = orep.cost_after;
           best = c;
