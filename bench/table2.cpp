@@ -132,6 +132,105 @@ void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::strin
   }
 }
 
+// Estimated floor of T for a coverage path of the saddle z = k (x^2 - y^2) on [-a, a]^2 with
+// bands of width 2r (the tool's swath, no overlap). A pose frame turns at a rate
+// sqrt(kg^2 + kn^2 + tau_g^2) along the path; the estimate adds its two parts as if apart
+// (turns at corners, bending along the sides), which is what a pass or ring layout does:
+//  - passes: n = ceil(W / 2r) across the width W (arc length across the square, the same
+//    for every x here), n - 1 U-turns of pi;
+//  - ring spiral: m = ceil(n / 2) rings, 4m - 2 corners of pi / 2 (a ring also turns by
+//    |integral K| of what it encloses more than 2 pi, Gauss-Bonnet with K < 0, but along
+//    its sides, where the turning hides under the bending: not counted);
+//  - bending: |dN/ds| >= min(|k1|, |k2|) in any direction, so a path of bands 2r wide
+//    bends by at least integral min|k| dA / 2r; passes along chart x (parallel, with the
+//    right spacing here) bend by integral |S x| dA / 2r, S the shape operator.
+struct TurningFloor {
+  double width = 0, uturns = 0, ring_turns = 0, bend_least = 0, bend_x = 0;
+  int passes = 0, rings = 0;
+};
+TurningFloor saddle_turning_floor(const SaddleSurface& s, double r) {
+  const double a = s.half_width(), w = 2 * r;
+  const int G = 1000;
+  const double h = 2 * a / G;
+  TurningFloor f;
+  // arc length across, along y (the same for every x on the saddle)
+  for (int j = 0; j < G; ++j) {
+    const double fy = s.jet(0, -a + (j + 0.5) * h).fy;
+    f.width += h * std::sqrt(1 + fy * fy);
+  }
+  f.passes = int(std::ceil(f.width / w - 1e-9));
+  f.rings = (f.passes + 1) / 2;
+  for (int j = 0; j < G; ++j)
+    for (int i = 0; i < G; ++i) {
+      const double x = -a + (i + 0.5) * h, y = -a + (j + 0.5) * h;
+      const HeightFieldSurface::Jet J = s.jet(x, y);
+      const double E = 1 + J.fx * J.fx, F = J.fx * J.fy, Gg = 1 + J.fy * J.fy, det = E * Gg - F * F;
+      const double Wn = std::sqrt(det);
+      const double L = J.fxx / Wn, M = J.fxy / Wn, N = J.fyy / Wn;
+      const double K = (L * N - M * M) / det, H = (E * N - 2 * F * M + Gg * L) / (2 * det);
+      const double d = std::sqrt(std::max(0.0, H * H - K));
+      const double kmin = std::min(std::fabs(H + d), std::fabs(H - d));
+      // S x for the unit chart-x tangent (1, 0) / sqrt(E), as a vector in the chart
+      const double u = 1 / std::sqrt(E), IIu = L * u, IIv = M * u;
+      const double Su = (Gg * IIu - F * IIv) / det, Sv = (-F * IIu + E * IIv) / det;
+      const double dA = Wn * h * h;
+      f.bend_least += kmin * dA / w;
+      f.bend_x += std::sqrt(E * Su * Su + 2 * F * Su * Sv + Gg * Sv * Sv) * dA / w;
+    }
+  f.uturns = (f.passes - 1) * 3.14159265358979323846;
+  f.ring_turns = (4 * f.rings - 2) * 3.14159265358979323846 / 2;
+  return f;
+}
+
+void print_turning_floor(const std::vector<PlanRow>& rows) {
+  std::printf("\n## How low T can go on the saddles (estimate, r = 0.02 m; see saddle_turning_floor())\n\n"
+              "| surface | width W m | passes n | (n - 1) pi | ring spiral turns | bending: least-|k| field | along chart x | "
+              "estimate: n passes, least bending | n passes along x | ring spiral | raw layouts measured: offset passes (phase 0 / 0.5), ring spiral | "
+              "0.6 x T `paper` | T `aligned` |\n"
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|\n");
+  for (size_t i = 0; i + 1 < rows.size(); ++i) {
+    const PlanRow& b = rows[i];
+    const PlanRow& al = rows[i + 1];
+    if (b.surface != al.surface || b.strategy != "paper" || !b.ok || !al.ok) continue;
+    std::unique_ptr<Surface> s = make_builtin_surface(b.surface);
+    const auto* saddle = dynamic_cast<const SaddleSurface*>(s.get());
+    if (!saddle) continue;
+    const TurningFloor f = saddle_turning_floor(*saddle, 0.02);
+    // the layouts before optimisation, spacing 2 r, judged by eval_params()
+    std::string raw;
+    for (int k = 0; k < 3; ++k) {
+      Path p;
+      Status st;
+      if (k < 2) {
+        OffsetPassParams op;
+        op.phase = k == 0 ? 0.0 : 0.5;
+        OffsetPassInfo info;
+        st = offset_passes(*s, op, p, &info);
+        if (st) raw += std::to_string(info.passes) + " passes ";
+      } else {
+        st = ring_spiral(*s, RingSpiralParams(), p);
+        raw += "rings ";
+      }
+      EvalResult e;
+      if (st) st = evaluate_coverage(*s, p, eval_params(), e);
+      char b2[64];
+      std::snprintf(b2, sizeof b2, st ? "T %.1f at Cost %.3f" : "–", e.turning, e.cost);
+      raw += b2;
+      if (k < 2) raw += " / ";
+    }
+    // ring sides run along chart x and y; on the saddle both bend alike (by symmetry)
+    std::printf("| %s | %.3f | %d | %.1f | %.1f (%d rings) | %.1f | %.1f | %.1f | %.1f | %.1f | %s | %.1f | %.1f |\n", b.surface.c_str(),
+                f.width, f.passes, f.uturns, f.ring_turns, f.rings, f.bend_least, f.bend_x, f.uturns + f.bend_least,
+                f.uturns + f.bend_x, f.ring_turns + f.bend_x, raw.c_str(), 0.6 * b.r.turning, al.r.turning);
+  }
+  std::printf("\nThe estimates add the turns and the bending as if they happened apart (as they do in a\n"
+              "layout of passes or rings of bands 2 r wide; the raw layouts measured sit above them):\n"
+              "a path goes under them only by leaving bands out (fewer passes or rings, so gaps) or by\n"
+              "turning where it bends. On the middle saddle 0.6 x `paper`'s T lies under the estimates of\n"
+              "both layouts (passes along x, ring spiral) and above only the idealised one (passes that\n"
+              "bend by the least curvature everywhere, which parallel passes cannot do).\n");
+}
+
 void print_row(const Row& row, const std::map<std::string, Paper>& paper) {
   auto it = paper.find(row.surface + "/" + row.method);
   const Paper p = it == paper.end() ? Paper{kNa, kNa, kNa, kNa, kNa} : it->second;
@@ -231,6 +330,7 @@ int main() {
               "full method (skeleton + optimisation), ours is the plain skeleton (strategy paper).\n"
               "Sampling error of a rate p with N = 10,000: sqrt(p (1 - p) / N), about 0.4 points at p = 0.8.\n");
   print_plan_rows(plan_rows, paper);  // issue 6 block
+  print_turning_floor(plan_rows);
   std::printf("\n## Skeleton resolution sweep (edge L in units of r)\n\n");
   std::printf("| surface | L | U %% | C %% | O %% | Max | Cost | L m | T rad | mesh |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
   for (const std::string& l : sweeps) std::printf("%s\n", l.c_str());
