@@ -142,8 +142,10 @@ void print_plan_rows(const std::vector<PlanRow>& rows, const std::map<std::strin
 //    |integral K| of what it encloses more than 2 pi, Gauss-Bonnet with K < 0, but along
 //    its sides, where the turning hides under the bending: not counted);
 //  - bending: |dN/ds| >= min(|k1|, |k2|) in any direction, so a path of bands 2r wide
-//    bends by at least integral min|k| dA / 2r; passes along chart x (parallel, with the
-//    right spacing here) bend by integral |S x| dA / 2r, S the shape operator.
+//    bends by at least integral min|k| dA / 2r; passes along chart x would bend by
+//    integral |S x| dA / 2r (S the shape operator) if they could all run 2 r apart, which
+//    on the saddle they cannot (x lines 2 r apart along y overlap by a tenth on the middle
+//    saddle and turn 20.4 rad, not 15.6): so both are optimistic, lower than a layout gets.
 struct TurningFloor {
   double width = 0, uturns = 0, ring_turns = 0, bend_least = 0, bend_x = 0;
   int passes = 0, rings = 0;
