@@ -448,8 +448,11 @@ inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& param
   adj.opposite.assign(m.face_indices.size(), kNone);
   VertexStar star;
   star.build(m);
-  bool edges_ok = true;
+  bool edges_ok = true, manifold_edges = true;
   std::vector<char> reported(m.face_indices.size(), 0);
+  // face pairs across each manifold edge and whether they run it the same way: when some
+  // do, the faces are 2-coloured by "flipped" to tell a repairable mesh from a Moebius-like one
+  std::vector<std::array<Index, 3>> face_pairs;
   for (Index h = 0; h < m.num_halfedges(); ++h) {
     if (reported[h]) continue;
     const Index a = m.face_indices[h], b = adj.target(m, h);
@@ -465,6 +468,7 @@ inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& param
     reported[h] = 1;
     if (nfwd + nbwd > 2) {
       edges_ok = false;
+      manifold_edges = false;
       std::string faces;
       for (Index k = star.start[a]; k < star.start[a + 1]; ++k)
         if (adj.target(m, star.he[k]) == b) faces += (faces.empty() ? "" : ", ") + std::to_string(adj.face_of[star.he[k]]);
@@ -479,9 +483,49 @@ inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& param
           "inconsistent orientation: faces " + std::to_string(adj.face_of[h]) + " and " +
               std::to_string(adj.face_of[second_fwd]) + " traverse edge (" + std::to_string(std::min(a, b)) + ", " +
               std::to_string(std::max(a, b)) + ") in the same direction");
+      face_pairs.push_back({adj.face_of[h], adj.face_of[second_fwd], 1});
     } else if (nbwd == 1) {
       adj.opposite[h] = first_bwd; adj.opposite[first_bwd] = h;
+      face_pairs.push_back({adj.face_of[h], adj.face_of[first_bwd], 0});
     }
+  }
+  if (!edges_ok && manifold_edges) {
+    // which components cannot be oriented at all (no flips make them consistent): their
+    // orientation problems say so, since repair() cannot fix them
+    const Index nf = m.num_faces();
+    std::vector<Index> start(size_t(nf) + 1, 0), nbr(2 * face_pairs.size());
+    for (const auto& fp : face_pairs) { ++start[size_t(fp[0]) + 1]; ++start[size_t(fp[1]) + 1]; }
+    for (Index f = 0; f < nf; ++f) start[size_t(f) + 1] += start[size_t(f)];
+    std::vector<Index> fill(start.begin(), start.end() - 1);
+    for (size_t k = 0; k < face_pairs.size(); ++k) {
+      nbr[size_t(fill[size_t(face_pairs[k][0])]++)] = Index(k);
+      nbr[size_t(fill[size_t(face_pairs[k][1])]++)] = Index(k);
+    }
+    std::vector<int> flip(size_t(nf), -1);
+    std::vector<Index> component(size_t(nf), kNone), queue;
+    std::vector<char> non_orientable;
+    for (Index s0 = 0; s0 < nf; ++s0) {
+      if (flip[size_t(s0)] != -1) continue;
+      const Index c = Index(non_orientable.size());
+      non_orientable.push_back(0);
+      flip[size_t(s0)] = 0;
+      component[size_t(s0)] = c;
+      queue.assign(1, s0);
+      for (size_t qi = 0; qi < queue.size(); ++qi) {
+        const Index f = queue[qi];
+        for (Index k = start[size_t(f)]; k < start[size_t(f) + 1]; ++k) {
+          const auto& fp = face_pairs[size_t(nbr[size_t(k)])];
+          const Index g = fp[0] == f ? fp[1] : fp[0];
+          const int want = flip[size_t(f)] ^ int(fp[2]);
+          if (flip[size_t(g)] == -1) { flip[size_t(g)] = want; component[size_t(g)] = c; queue.push_back(g); }
+          else if (flip[size_t(g)] != want) non_orientable[size_t(c)] = 1;
+        }
+      }
+    }
+    for (MeshProblem& pr : r.problems)
+      if (pr.kind == ProblemKind::inconsistent_orientation && pr.element >= 0 && pr.element < nf &&
+          non_orientable[size_t(component[size_t(pr.element)])])
+        pr.message += "; the surface is not orientable (Moebius-like): no flipping of faces gives it one side";
   }
   if (!edges_ok) return r;
   // vertices: the faces around each vertex must form one fan (disk or half-disk)

@@ -39,6 +39,11 @@ run(1 "\n  inconsistent orientation: faces 0 and 1" info ${WORK}/flipped.obj)
 run(1 "inconsistent orientation.*hint: `nuc convert IN FIXED.ply --repair`" plan ${WORK}/flipped.obj -r 0.1 -o ${WORK}/flipped_plan)
 run(1 "inconsistent orientation.*hint: `nuc convert" remesh ${WORK}/flipped.obj ${WORK}/f2.obj --edge 0.2)
 run(0 "1 faces flipped" convert ${WORK}/flipped.obj ${WORK}/fixed.obj --repair)
+# a Moebius strip (6 quads, one twist): no repair can orient it, and plan says so instead of
+# pointing to the repair
+file(WRITE ${WORK}/moebius.obj "v 0.7000 0.0000 -0.0000\nv 1.3000 0.0000 0.0000\nv 0.3701 0.6410 -0.1500\nv 0.6299 1.0910 0.1500\nv -0.4250 0.7361 -0.2598\nv -0.5750 0.9959 0.2598\nv -1.0000 0.0000 -0.3000\nv -1.0000 0.0000 0.3000\nv -0.5750 -0.9959 -0.2598\nv -0.4250 -0.7361 0.2598\nv 0.6299 -1.0910 -0.1500\nv 0.3701 -0.6410 0.1500\nf 1 3 4 2\nf 3 5 6 4\nf 5 7 8 6\nf 7 9 10 8\nf 9 11 12 10\nf 11 2 1 12\n")
+run(1 "not orientable \\(Moebius-like\\).*hint: a tool works one side of a surface" plan ${WORK}/moebius.obj -r 0.1 -o ${WORK}/moebius_plan)
+run(1 "is not orientable" convert ${WORK}/moebius.obj ${WORK}/moebius_fixed.obj --repair)
 run(0 "problems: +none" info ${WORK}/fixed.obj)
 # skeleton
 run(0 "930 sub-facets" skeleton ${SADDLE} -o ${WORK}/path.csv --subfacets ${WORK}/ids.csv)

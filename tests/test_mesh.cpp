@@ -122,6 +122,8 @@ TEST_CASE("validate: each problem is named") {
     Mesh m = flat_grid(2, 1);
     std::reverse(m.face_indices.begin() + m.face_offsets[1], m.face_indices.begin() + m.face_offsets[2]);
     CHECK(kind(m) == ProblemKind::inconsistent_orientation);
+    // a flipped face can be flipped back: not called non-orientable
+    CHECK(first(m).find("not orientable") == std::string::npos);
   }
   SUBCASE("status summarises") {
     Mesh m = flat_grid(1, 1);
@@ -195,6 +197,29 @@ TEST_CASE("repair: weld with tolerance, Moebius strip is refused") {
   const Status st = repair(mob, out, RepairParams{});
   CHECK(st.code == Code::invalid_mesh);
   CHECK(st.message.find("orientable") != std::string::npos);
+  // validation says so too (plan_path() and the CLI report validate()'s first problem),
+  // on the Moebius strip's own orientation problem, and not on a separate orientable part
+  Mesh both = mob;
+  Mesh g = flat_grid(2, 1);
+  std::reverse(g.face_indices.begin() + g.face_offsets[1], g.face_indices.begin() + g.face_offsets[2]);
+  const Index base = both.num_vertices();
+  for (Index v = 0; v < g.num_vertices(); ++v) both.add_vertex(g.positions[v] + Vec3(5, 0, 0));
+  for (Index f = 0; f < g.num_faces(); ++f) {
+    std::vector<Index> c;
+    for (Index i = 0; i < g.face_size(f); ++i) c.push_back(base + g.face_vertex(f, i));
+    both.add_face(c.data(), Index(c.size()));
+  }
+  const ValidationReport vr = validate(both);
+  int moebius = 0, grid = 0;
+  for (const MeshProblem& pr : vr.problems) {
+    REQUIRE(pr.kind == ProblemKind::inconsistent_orientation);
+    const bool said = pr.message.find("not orientable (Moebius-like)") != std::string::npos;
+    if (pr.element < mob.num_faces()) moebius += said ? 1 : -100;
+    else grid += said ? 1 : 0;
+  }
+  CHECK(moebius == 1);  // the strip has one twist: one edge run the same way
+  CHECK(grid == 0);
+  CHECK(validate(mob).status().message.find("not orientable") != std::string::npos);
 }
 
 TEST_CASE("repair: a non-manifold vertex gets a copy per extra fan") {

@@ -12,6 +12,9 @@ int fail(const char* cmd, const std::string& msg, int code) {
 }
 int fail_status(const char* cmd, const nuc::Status& st, int code) {
   if (st.code != nuc::Code::invalid_mesh) return fail(cmd, st.message, code);
+  if (st.message.find("not orientable") != std::string::npos)
+    return fail(cmd, st.message + "\n  hint: a tool works one side of a surface; cut a Moebius-like surface into pieces that have "
+                                  "two sides and plan them one at a time", code);
   // the usual defects of exported meshes (flipped faces, duplicates, unwelded seams,
   // slivers) are what repair() fixes; the library itself never changes its input
   return fail(cmd, st.message + "\n  hint: `nuc convert IN FIXED.ply --repair` welds coincident vertices, drops degenerate and "
