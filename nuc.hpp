@@ -2848,9 +2848,9 @@ inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& param
   star.build(m);
   bool edges_ok = true, manifold_edges = true;
   std::vector<char> reported(m.face_indices.size(), 0);
-  // face pairs across each manifold edge and whether they run it the same way: when some
-  // do, the faces are 2-coloured by "flipped" to tell a repairable mesh from a Moebius-like one
-  std::vector<std::array<Index, 3>> face_pairs;
+  // face pairs that run an edge the same way (the orientation problems; with the opposite
+  // pairs they 2-colour the faces by "flipped" to tell a repairable mesh from a Moebius-like one)
+  std::vector<std::array<Index, 2>> same_way;
   for (Index h = 0; h < m.num_halfedges(); ++h) {
     if (reported[h]) continue;
     const Index a = m.face_indices[h], b = adj.target(m, h);
@@ -2881,16 +2881,19 @@ inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& param
           "inconsistent orientation: faces " + std::to_string(adj.face_of[h]) + " and " +
               std::to_string(adj.face_of[second_fwd]) + " traverse edge (" + std::to_string(std::min(a, b)) + ", " +
               std::to_string(std::max(a, b)) + ") in the same direction");
-      face_pairs.push_back({adj.face_of[h], adj.face_of[second_fwd], 1});
+      same_way.push_back({adj.face_of[h], adj.face_of[second_fwd]});
     } else if (nbwd == 1) {
       adj.opposite[h] = first_bwd; adj.opposite[first_bwd] = h;
-      face_pairs.push_back({adj.face_of[h], adj.face_of[first_bwd], 0});
     }
   }
   if (!edges_ok && manifold_edges) {
     // which components cannot be oriented at all (no flips make them consistent): their
     // orientation problems say so, since repair() cannot fix them
     const Index nf = m.num_faces();
+    std::vector<std::array<Index, 3>> face_pairs;  // (face, face, same way?)
+    for (Index h = 0; h < m.num_halfedges(); ++h)
+      if (adj.opposite[h] != kNone && h < adj.opposite[h]) face_pairs.push_back({adj.face_of[h], adj.face_of[adj.opposite[h]], 0});
+    for (const auto& sw : same_way) face_pairs.push_back({sw[0], sw[1], 1});
     std::vector<Index> start(size_t(nf) + 1, 0), nbr(2 * face_pairs.size());
     for (const auto& fp : face_pairs) { ++start[size_t(fp[0]) + 1]; ++start[size_t(fp[1]) + 1]; }
     for (Index f = 0; f < nf; ++f) start[size_t(f) + 1] += start[size_t(f)];
