@@ -574,6 +574,7 @@ void fill_optimise(const nuc_optimise_params& p, nuc::OptimiseParams& op) {
   op.sliver_slack = p.sliver_slack;
   op.sliver_work = p.sliver_work;
   op.sliver_max_area = p.sliver_max_area;
+  op.max_auto_iterations = size_t(p.max_auto_iterations);
 }
 
 bool finite_positive(double x) { return std::isfinite(x) && x > 0; }
@@ -1123,6 +1124,7 @@ void nuc_optimise_params_default(nuc_optimise_params* p) {
   p->sliver_slack = d.sliver_slack;
   p->sliver_work = d.sliver_work;
   p->sliver_max_area = d.sliver_max_area;
+  p->max_auto_iterations = d.max_auto_iterations;
 }
 
 nuc_status nuc_optimise(const nuc_surface* s, nuc_path* path, const nuc_optimise_params* params, nuc_path* out,

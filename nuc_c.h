@@ -486,6 +486,10 @@ typedef struct nuc_optimise_params {
   int32_t sliver_rounds;
   uint64_t sliver_proposals;
   double sliver_step, sliver_slack, sliver_work, sliver_max_area;
+  /* cap of the automatic budget (iterations = 0): 2 000 000; 0 = none. An explicit
+   * iterations is not capped (appended: callers with an older, smaller struct_size get
+   * the default) */
+  uint64_t max_auto_iterations;
 } nuc_optimise_params;
 typedef struct nuc_optimise_report {
   uint32_t struct_size; /* set by the caller (sizeof) */

@@ -39,6 +39,16 @@ struct OptimiseParams {
   /// 700: the Cost on fresh samples levels off after about half of that (bench/optimise
   /// prints Cost against the budget), and the benchmark surfaces stay under a minute.
   double iterations_per_waypoint = 700;
+  /// Cap of the automatic budget (0 = none); an explicit `iterations` is not capped. Why:
+  /// proposals get dearer on large, folded meshes (the elephant, 1.2 m^2: 15-18k per second
+  /// against 100k+ on the saddles), and the per-waypoint budget grows with the area, so a
+  /// large part with a small tool ran for half an hour (elephant, r = 0.01 m: about 9 million
+  /// proposals). 2 million: the elephant at r = 0.01 then plans in 135 s at Cost
+  /// 0.055 (C 94.6 %), at r = 0.02 Cost 0.129 against 0.125 uncapped (3.4 million, 269 s);
+  /// the benchmark surfaces' budgets stay under a third of it (the steep saddle's is 0.6
+  /// million). In plan_path() each trial is capped at trial_fraction of it, and the winner's
+  /// trial and its continuation together at all of it.
+  size_t max_auto_iterations = 2000000;
   /// Wall-time budget in seconds (0 = none). A time budget is not deterministic: where it
   /// stops depends on the machine. Whichever budget is reached first ends the run.
   double time_limit = 0;
@@ -1646,7 +1656,8 @@ Status optimise_path(const Surface& surface, const Path& in, const Tool& tool, c
   // redraws per unit area stay the same on large surfaces (see resample_every)
   const size_t resample_interval =
       size_t(double(prm.resample_every) * std::max(1.0, double(n_samples) / double(OptimiseParams::resample_reference)));
-  const size_t budget = prm.iterations > 0 ? prm.iterations : size_t(prm.iterations_per_waypoint * double(W));
+  size_t budget = prm.iterations > 0 ? prm.iterations : size_t(prm.iterations_per_waypoint * double(W));
+  if (prm.iterations == 0 && prm.max_auto_iterations > 0) budget = std::min(budget, prm.max_auto_iterations);
   const size_t trace_every = std::max<size_t>(1, budget / 50);
   rep.trace.push_back({0, 0.0, fc.cost()});
   const std::vector<int>& counts = fc.counts_sorted();
@@ -2261,6 +2272,8 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
         OptimiseParams top = optimise_params_for(t.source);
         top.iterations = auto_budget ? 0 : trial_budget;
         top.iterations_per_waypoint = rp.trial_fraction * op.iterations_per_waypoint;
+        if (op.max_auto_iterations > 0)
+          top.max_auto_iterations = std::max<size_t>(1, size_t(rp.trial_fraction * double(op.max_auto_iterations)));
         top.time_limit = op.time_limit > 0 ? op.time_limit * rp.trial_fraction : 0;
         top.progress = nullptr;
         top.round_corners = 0;  // the winner's path continues: round once, at the very end
@@ -2342,6 +2355,9 @@ Status plan_path(const Surface& surface, const PlanParams& prm, PlanResult& res)
       if (fop.iterations == 0) fop.iterations = 1;  // 0 would mean automatic
     } else if (!start.waypoints.empty()) {
       fop.iterations_per_waypoint = (1 - rp.trial_fraction) * op.iterations_per_waypoint;
+      // the cap holds for the trial's proposals and these together
+      if (op.max_auto_iterations > 0)
+        fop.max_auto_iterations = op.max_auto_iterations > used_iterations ? op.max_auto_iterations - used_iterations : 1;
     }
     if (op.time_limit > 0) fop.time_limit = std::max(0.0, op.time_limit - res.timings.optimise);
     fop.progress = [&](const char* stage, double f) { return report(stage, f); };

@@ -443,6 +443,18 @@ static void test_optimise(void) {
   CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_CANCELLED);
   CHECK(calls >= 1 && nuc_path_waypoint_count(again) > 0);
   op.progress = NULL;
+  /* the automatic budget (700 per waypoint) is capped by max_auto_iterations; an
+   * explicit iterations is not */
+  CHECK(op.max_auto_iterations == 2000000);
+  op.iterations = 0;
+  op.max_auto_iterations = 3000;
+  op.sliver_rounds = 0;
+  CHECK(nuc_optimise(s, path, &op, again, &rep) == NUC_OK && rep.proposals == 3000);
+  op.iterations = 5000;
+  CHECK(nuc_optimise(s, path, &op, again, &rep) == NUC_OK && rep.proposals == 5000);
+  op.iterations = 20000;
+  op.max_auto_iterations = 2000000;
+  op.sliver_rounds = 16;
   op.sliver_step = 0; /* the C fields reach the optimiser */
   CHECK(nuc_optimise(s, path, &op, again, NULL) == NUC_ERROR_INVALID_ARGUMENT);
   CHECK(strstr(nuc_path_last_error(path), "sliver_step") != NULL);

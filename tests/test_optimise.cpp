@@ -674,6 +674,46 @@ TEST_CASE("optimise_path: cancellation, budgets and bad arguments") {
   CHECK(optimise_path(*s, one, tool, small_budget(10), out).code == Code::invalid_argument);
 }
 
+TEST_CASE("optimise_path / plan_path: the automatic budget is capped by max_auto_iterations") {
+  const auto s = flat_square(0.2, 4);
+  const Tool tool;
+  const Path p = skeleton_of(*s, 0.1);
+  OptimiseParams op = small_budget(0);  // automatic: iterations_per_waypoint x waypoints
+  op.sliver_rounds = 0;
+  op.round_corners = 0;
+  Path out;
+  OptimiseReport uncapped, capped, fixed;
+  op.max_auto_iterations = 0;
+  REQUIRE(optimise_path(*s, p, tool, op, out, &uncapped).ok());
+  REQUIRE(uncapped.proposals > 5000);
+  op.max_auto_iterations = 5000;
+  REQUIRE(optimise_path(*s, p, tool, op, out, &capped).ok());
+  CHECK(capped.proposals == 5000);
+  op.max_auto_iterations = uncapped.proposals + 1;  // a cap above the budget changes nothing
+  Path same;
+  REQUIRE(optimise_path(*s, p, tool, op, same, &capped).ok());
+  CHECK(capped.proposals == uncapped.proposals);
+  op.iterations = 7000;  // an explicit budget is not capped
+  op.max_auto_iterations = 5000;
+  REQUIRE(optimise_path(*s, p, tool, op, out, &fixed).ok());
+  CHECK(fixed.proposals == 7000);
+  // plan_path: the trials and the final run share the cap (the winner's trial proposals
+  // are counted in res.optimise.proposals)
+  PlanParams pp;
+  pp.optimise.samples = 2000;
+  pp.eval_samples = 2000;
+  PlanResult a, b;
+  REQUIRE(plan_path(*s, pp, a).ok());
+  size_t trials = 0;
+  for (const ResolutionTrial& t : a.resolution) trials += t.optimised_cost >= 0;
+  REQUIRE(trials > 1);
+  const size_t full = a.optimise.proposals;
+  pp.optimise.max_auto_iterations = full / 2;
+  REQUIRE(plan_path(*s, pp, b).ok());
+  CHECK(b.optimise.proposals <= full / 2);
+  CHECK(b.optimise.proposals >= full / 2 - 1);
+}
+
 TEST_CASE("refine_path and even_samples") {
   const auto s = flat_square(0.2);
   const Path p = skeleton_of(*s, 0.1);

@@ -970,7 +970,7 @@ if _has("nuc_optimise"):
                     ("progress_user", _vp), ("smooth_fraction", _dbl), ("round_corners", _i32),
                     ("turn_penalty", _dbl), ("sliver_rounds", _i32), ("sliver_proposals", ctypes.c_uint64),
                     ("sliver_step", _dbl), ("sliver_slack", _dbl), ("sliver_work", _dbl),
-                    ("sliver_max_area", _dbl)]
+                    ("sliver_max_area", _dbl), ("max_auto_iterations", ctypes.c_uint64)]
 
     class _OptimiseReport(ctypes.Structure):
         _fields_ = [("struct_size", _u32), ("proposals", ctypes.c_uint64), ("accepted", ctypes.c_uint64),

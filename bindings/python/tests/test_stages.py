@@ -250,6 +250,11 @@ class OptimiseTests(unittest.TestCase):
         self.assertEqual((off["slivers_before"], off["slivers_after"], off["sliver_moves"]), (0, 0, 0))
         with self.assertRaises(nuc.InvalidArgument):
             nuc.optimise(s, path, sliver_slack=1.0)
+        # the automatic budget (700 per waypoint) is capped; an explicit one is not
+        capped = nuc.optimise(s, path, samples=3000, sliver_rounds=0, max_auto_iterations=2500).optimise_report
+        self.assertEqual(capped["proposals"], 2500)
+        fixed = nuc.optimise(s, path, iterations=4000, samples=3000, sliver_rounds=0, max_auto_iterations=2500)
+        self.assertEqual(fixed.optimise_report["proposals"], 4000)
 
 
 @unittest.skipUnless(hasattr(nuc, "plan"), "library without plan")
