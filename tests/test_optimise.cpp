@@ -674,7 +674,9 @@ TEST_CASE("optimise_path: cancellation, budgets and bad arguments") {
   CHECK(optimise_path(*s, one, tool, small_budget(10), out).code == Code::invalid_argument);
 }
 
-TEST_CASE("optimise_path / plan_path: the automatic budget is capped by max_auto_iterations") {
+// (named "optimise_path: ..." so that tools/cross.sh leaves it out under qemu with the
+// optimiser's other suites: it plans twice)
+TEST_CASE("optimise_path: the automatic budget is capped by max_auto_iterations, in plan_path too") {
   const auto s = flat_square(0.2, 4);
   const Tool tool;
   const Path p = skeleton_of(*s, 0.1);
