@@ -2766,6 +2766,50 @@ struct SortedCorners {
   bool operator==(const SortedCorners& o) const { return (e - b) == (o.e - o.b) && std::equal(b, e, o.b); }
 };
 
+// Faces 2-coloured by "flipped", breadth-first from the lowest face not yet reached, across
+// pairs (f, g, same) of faces that share an edge (same = 1 when both run it the same way).
+// validate() and repair() share it: a component is non-orientable when no colouring fits.
+struct FaceFlips {
+  std::vector<int> flip;             // per face: 1 = reverse it
+  std::vector<Index> component;      // per face
+  std::vector<Index> seed;           // per component: its lowest face
+  std::vector<char> non_orientable;  // per component
+};
+inline FaceFlips flip_faces(Index nf, const std::vector<std::array<Index, 3>>& pairs) {
+  std::vector<Index> start(size_t(nf) + 1, 0), nbr(2 * pairs.size());
+  for (const auto& fp : pairs) { ++start[size_t(fp[0]) + 1]; ++start[size_t(fp[1]) + 1]; }
+  for (Index f = 0; f < nf; ++f) start[size_t(f) + 1] += start[size_t(f)];
+  std::vector<Index> fill(start.begin(), start.end() - 1);
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    nbr[size_t(fill[size_t(pairs[k][0])]++)] = Index(k);
+    nbr[size_t(fill[size_t(pairs[k][1])]++)] = Index(k);
+  }
+  FaceFlips r;
+  r.flip.assign(size_t(nf), -1);
+  r.component.assign(size_t(nf), kNone);
+  std::vector<Index> queue;
+  for (Index s0 = 0; s0 < nf; ++s0) {
+    if (r.flip[size_t(s0)] != -1) continue;
+    const Index c = Index(r.seed.size());
+    r.seed.push_back(s0);
+    r.non_orientable.push_back(0);
+    r.flip[size_t(s0)] = 0;
+    r.component[size_t(s0)] = c;
+    queue.assign(1, s0);
+    for (size_t qi = 0; qi < queue.size(); ++qi) {
+      const Index f = queue[qi];
+      for (Index k = start[size_t(f)]; k < start[size_t(f) + 1]; ++k) {
+        const auto& fp = pairs[size_t(nbr[size_t(k)])];
+        const Index g = fp[0] == f ? fp[1] : fp[0];
+        const int want = r.flip[size_t(f)] ^ int(fp[2]);
+        if (r.flip[size_t(g)] == -1) { r.flip[size_t(g)] = want; r.component[size_t(g)] = c; queue.push_back(g); }
+        else if (r.flip[size_t(g)] != want) r.non_orientable[size_t(c)] = 1;
+      }
+    }
+  }
+  return r;
+}
+
 // validate() and the stages that need its adjacency share this: when the mesh is valid
 // and adj_out is given, the adjacency it built is handed back (no second pass).
 inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& params, Adjacency* adj_out) {
@@ -2904,38 +2948,10 @@ inline ValidationReport validate_impl(const Mesh& m, const ValidateParams& param
     for (Index h = 0; h < m.num_halfedges(); ++h)
       if (adj.opposite[h] != kNone && h < adj.opposite[h]) face_pairs.push_back({adj.face_of[h], adj.face_of[adj.opposite[h]], 0});
     for (const auto& sw : same_way) face_pairs.push_back({sw[0], sw[1], 1});
-    std::vector<Index> start(size_t(nf) + 1, 0), nbr(2 * face_pairs.size());
-    for (const auto& fp : face_pairs) { ++start[size_t(fp[0]) + 1]; ++start[size_t(fp[1]) + 1]; }
-    for (Index f = 0; f < nf; ++f) start[size_t(f) + 1] += start[size_t(f)];
-    std::vector<Index> fill(start.begin(), start.end() - 1);
-    for (size_t k = 0; k < face_pairs.size(); ++k) {
-      nbr[size_t(fill[size_t(face_pairs[k][0])]++)] = Index(k);
-      nbr[size_t(fill[size_t(face_pairs[k][1])]++)] = Index(k);
-    }
-    std::vector<int> flip(size_t(nf), -1);
-    std::vector<Index> component(size_t(nf), kNone), queue;
-    std::vector<char> non_orientable;
-    for (Index s0 = 0; s0 < nf; ++s0) {
-      if (flip[size_t(s0)] != -1) continue;
-      const Index c = Index(non_orientable.size());
-      non_orientable.push_back(0);
-      flip[size_t(s0)] = 0;
-      component[size_t(s0)] = c;
-      queue.assign(1, s0);
-      for (size_t qi = 0; qi < queue.size(); ++qi) {
-        const Index f = queue[qi];
-        for (Index k = start[size_t(f)]; k < start[size_t(f) + 1]; ++k) {
-          const auto& fp = face_pairs[size_t(nbr[size_t(k)])];
-          const Index g = fp[0] == f ? fp[1] : fp[0];
-          const int want = flip[size_t(f)] ^ int(fp[2]);
-          if (flip[size_t(g)] == -1) { flip[size_t(g)] = want; component[size_t(g)] = c; queue.push_back(g); }
-          else if (flip[size_t(g)] != want) non_orientable[size_t(c)] = 1;
-        }
-      }
-    }
+    const FaceFlips ff = flip_faces(nf, face_pairs);
     for (MeshProblem& pr : r.problems)
       if (pr.kind == ProblemKind::inconsistent_orientation && pr.element >= 0 && pr.element < nf &&
-          non_orientable[size_t(component[size_t(pr.element)])])
+          ff.non_orientable[size_t(ff.component[size_t(pr.element)])])
         pr.message += "; the surface is not orientable (Moebius-like): no flipping of faces gives it one side";
   }
   if (!edges_ok) return r;
@@ -3122,37 +3138,24 @@ Status repair(const Mesh& in, Mesh& out, const RepairParams& p, RepairReport* re
   }
   // 5. orientation: breadth-first, flipping neighbours that run a shared edge the same way
   if (p.orient) {
-    std::vector<std::vector<std::pair<Index, Index>>> nbr(faces.size());  // (other face, same-direction?)
+    std::vector<std::array<Index, 3>> pairs;  // (face, face, same direction?)
     for (size_t i = 0; i < uses.size();) {
       size_t j = i;
       while (j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
       if (j - i == 2) {
         const EdgeUse &x = uses[i], &y = uses[i + 1];
         auto dir = [&](const EdgeUse& e) { return faces[e.face][e.corner] == e.a; };
-        const Index same = dir(x) == dir(y) ? 1 : 0;
-        nbr[x.face].push_back({y.face, same});
-        nbr[y.face].push_back({x.face, same});
+        pairs.push_back({Index(x.face), Index(y.face), dir(x) == dir(y) ? 1 : 0});
       }
       i = j;
     }
-    std::vector<int> flip(faces.size(), -1);
-    for (size_t s = 0; s < faces.size(); ++s) {
-      if (flip[s] != -1) continue;
-      flip[s] = 0;
-      std::vector<Index> q{Index(s)};
-      for (size_t qi = 0; qi < q.size(); ++qi) {
-        const Index f = q[qi];
-        for (auto [g, same] : nbr[f]) {
-          const int want = flip[f] ^ int(same);
-          if (flip[g] == -1) { flip[g] = want; q.push_back(g); }
-          else if (flip[g] != want)
-            return error(Code::invalid_mesh, "repair: the component holding face " + std::to_string(s) +
-                                                 " is not orientable (Moebius-like); it cannot be oriented consistently");
-        }
-      }
-    }
+    const detail::FaceFlips ff = detail::flip_faces(Index(faces.size()), pairs);
+    for (size_t c = 0; c < ff.seed.size(); ++c)
+      if (ff.non_orientable[c])
+        return error(Code::invalid_mesh, "repair: the component holding face " + std::to_string(ff.seed[c]) +
+                                             " is not orientable (Moebius-like); it cannot be oriented consistently");
     for (size_t f = 0; f < faces.size(); ++f)
-      if (flip[f] == 1) { std::reverse(faces[f].begin(), faces[f].end()); ++rep.flipped_faces; }
+      if (ff.flip[f] == 1) { std::reverse(faces[f].begin(), faces[f].end()); ++rep.flipped_faces; }
   }
   // 6. non-manifold vertices: the corners at a vertex fall into fans, two corners being
   // in one fan when their faces share an edge at the vertex (edges have at most two faces
